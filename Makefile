@@ -1,0 +1,38 @@
+# mocapgeo: `make demo` sets up and runs the main job on the samples, `make test` runs the tests.
+PYTHON ?= python3
+VENV   ?= .venv
+BIN     = $(VENV)/bin
+SAMPLES = data/samples
+OUT    ?= build/demo
+
+.PHONY: venv demo test lint bench paper clean
+
+$(BIN)/mocapgeo: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[dev,plot,distributed,bench]'
+	touch $@
+
+venv: $(BIN)/mocapgeo
+
+demo: venv
+	mkdir -p $(OUT)
+	$(BIN)/mocapgeo info $(SAMPLES)/16_15.amc $(SAMPLES)/16_35.amc
+	$(BIN)/mocapgeo convert $(SAMPLES)/16_15.amc -o $(OUT)/16_15.bvh
+	$(BIN)/mocapgeo loopify $(SAMPLES)/16_35.amc -o $(OUT)/16_35_loop.bvh --report $(OUT)/16_35_seam.json
+	$(BIN)/mocapgeo distance $(SAMPLES)/*.amc --metric shape -o - | $(BIN)/mocapgeo cluster - -k 2
+
+test: venv
+	$(BIN)/python -m pytest -q -p no:cacheprovider tests
+
+lint: venv
+	$(BIN)/ruff check mocapgeo tests bench
+
+bench: venv
+	for b in bench/*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+
+paper: venv
+	$(BIN)/python bench/subject16.py
+
+clean:
+	rm -rf build .pytest_cache

@@ -1,0 +1,18 @@
+"""mocapgeo: character animations as points on infinite-dimensional manifolds.
+
+Layout (data flows one way: file -> Motion -> curve -> geometry -> curve -> Motion -> file):
+
+- ``mocapgeo.io``        file formats (ASF/AMC, BVH) and atomic output
+- ``mocapgeo.skeleton``  Skeleton / Motion data model, forward kinematics, skeleton conversion
+- ``mocapgeo.manifold``  SRV curves, open curves (sphere), closed curves, geodesics, reparametrization
+- ``mocapgeo.ops``       loop, blend, distances, clustering, means
+- ``mocapgeo.cli``       the thin command-line layer
+
+Sub-packages are imported lazily so that ``mocapgeo --help`` stays instant.
+"""
+
+__version__ = "0.1.0"
+
+from mocapgeo.errors import MocapError  # noqa: E402  (tiny, no heavy imports)
+
+__all__ = ["MocapError", "__version__"]

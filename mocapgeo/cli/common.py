@@ -1,0 +1,125 @@
+"""Pieces shared by the sub-commands: options, input expansion, batches, messages."""
+
+from __future__ import annotations
+
+import glob
+import os
+import sys
+from dataclasses import dataclass, field
+from typing import Callable, Iterable
+
+import click
+
+from mocapgeo.errors import MocapError
+
+MOTION_EXTENSIONS = (".amc", ".bvh")
+
+
+@dataclass
+class Reporter:
+    """Messages on stderr: ``-q`` silences notes, ``-v`` adds details; errors always shown."""
+
+    verbosity: int = 0
+    failures: list[str] = field(default_factory=list)
+
+    def note(self, msg: str) -> None:
+        if self.verbosity >= 0:
+            click.echo(msg, err=True)
+
+    def detail(self, msg: str) -> None:
+        if self.verbosity > 0:
+            click.echo(msg, err=True)
+
+    def error(self, err: Exception | str) -> None:
+        text = str(err)
+        self.failures.append(text)
+        click.echo(f"mocapgeo: {text}", err=True)
+
+    def console(self):
+        """A rich Console on stderr (colour only on a terminal and without NO_COLOR)."""
+        from rich.console import Console
+
+        return Console(stderr=True, no_color=bool(os.environ.get("NO_COLOR")),
+                       quiet=self.verbosity < 0)
+
+    def progress_enabled(self) -> bool:
+        return self.verbosity >= 0 and sys.stderr.isatty()
+
+
+def verbosity_options(f):
+    """``-q/--quiet`` and ``-v/--verbose`` -> ``verbosity`` (-1, 0, 1, ...)."""
+    f = click.option("-v", "--verbose", "verbose", count=True, help="More messages.")(f)
+    f = click.option("-q", "--quiet", is_flag=True, help="Only errors on stderr.")(f)
+    return f
+
+
+def reporter(quiet: bool, verbose: int) -> Reporter:
+    return Reporter(-1 if quiet else verbose)
+
+
+def jobs_option(f):
+    return click.option("-j", "--jobs", type=click.IntRange(min=0), default=1, show_default=True,
+                        help="Parallel workers (0 = one per core).")(f)
+
+
+def keep_going_option(f):
+    return click.option("--keep-going", is_flag=True,
+                        help="Go on past a bad input and list the failures at the end.")(f)
+
+
+def n_jobs(jobs: int) -> int:
+    return os.cpu_count() or 1 if jobs == 0 else jobs
+
+
+def expand_inputs(items: Iterable[str], extensions=MOTION_EXTENSIONS) -> list[str]:
+    """Files, folders (their motion files) and globs -> sorted, de-duplicated paths.
+
+    A name that matches nothing raises MocapError. '-' is kept as is (stdin).
+    """
+    out: list[str] = []
+    for item in items:
+        if item == "-":
+            out.append(item)
+            continue
+        if os.path.isdir(item):
+            found = sorted(os.path.join(item, f) for f in os.listdir(item)
+                           if f.lower().endswith(extensions))
+            if not found:
+                raise MocapError("folder holds no motion files (.amc, .bvh)", item)
+            out.extend(found)
+        elif os.path.exists(item):
+            out.append(item)
+        else:
+            matches = sorted(glob.glob(item))
+            if not matches:
+                raise MocapError("no such file", item)
+            out.extend(m for m in matches if os.path.isdir(m) is False)
+    seen, unique = set(), []
+    for p in out:
+        key = p if p == "-" else os.path.normpath(p)
+        if key not in seen:
+            seen.add(key)
+            unique.append(p)
+    return sorted(unique, key=lambda p: (os.path.basename(p), p)) if len(unique) > 1 else unique
+
+
+def run_batch(paths: list[str], work: Callable[[str], None], rep: Reporter,
+              keep_going: bool) -> int:
+    """Run ``work(path)`` for each path; stop at the first MocapError unless ``keep_going``.
+
+    Returns the exit status: 0 if all succeeded, 1 otherwise (the failures are reported).
+    """
+    for p in paths:
+        try:
+            work(p)
+        except MocapError as e:
+            rep.error(e.with_path(p))
+            if not keep_going:
+                return 1
+    if rep.failures:
+        if len(paths) > 1:
+            rep.note(f"mocapgeo: {len(rep.failures)} of {len(paths)} inputs failed:")
+            for f in rep.failures:
+                rep.note(f"  {f}")
+        return 1
+    return 0

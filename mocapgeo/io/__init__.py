@@ -1,0 +1,105 @@
+"""File formats: ASF/AMC and BVH readers and writers, and atomic output.
+
+    load(path, asf=None) -> Motion        .amc (skeleton found beside it, or ``asf``), .bvh
+    load_skeleton(path) -> Skeleton       .asf
+    dumps(motion, fmt) -> str             'bvh' or 'amc'
+    save(motion, path, fmt=None)          format from the extension; '-' writes to stdout
+
+Every problem with a file raises :class:`mocapgeo.MocapError` ``path:line: what is wrong``.
+"""
+
+from __future__ import annotations
+
+import os
+
+from mocapgeo.errors import MocapError
+
+FORMATS = ("bvh", "amc")
+
+
+def format_of(path: str, fmt: str | None = None) -> str:
+    """The format asked for, or guessed from ``path``'s extension."""
+    if fmt:
+        fmt = fmt.lower().lstrip(".")
+        if fmt not in FORMATS:
+            raise MocapError(f"unknown motion format {fmt!r} (known: {', '.join(FORMATS)})")
+        return fmt
+    ext = os.path.splitext(str(path))[1].lower().lstrip(".")
+    if ext not in FORMATS:
+        raise MocapError(f"cannot tell the format from the extension {('.' + ext) if ext else '(none)'}"
+                         f" (use .bvh or .amc, or --format)", path)
+    return ext
+
+
+def read_text(path: str) -> str:
+    """The file's text, LF and CRLF alike (newlines normalised to LF)."""
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read()
+    except OSError as e:
+        raise MocapError(e.strerror or str(e), path) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        text = data.decode("latin-1")
+    return text.replace("\r\n", "\n").replace("\r", "\n")
+
+
+def load_skeleton(path: str):
+    """Read an ASF skeleton."""
+    from mocapgeo.io.asf import read_asf
+
+    return read_asf(read_text(path), str(path))
+
+
+def find_asf(amc_path: str) -> str:
+    """The skeleton of an AMC: ``16_15.amc`` -> ``16.asf`` beside it, else the only ``.asf``."""
+    folder = os.path.dirname(os.path.abspath(amc_path))
+    stem = os.path.basename(amc_path).rsplit(".", 1)[0]
+    subject = stem.split("_")[0]
+    candidate = os.path.join(folder, subject + ".asf")
+    if os.path.isfile(candidate):
+        return candidate
+    asfs = sorted(f for f in os.listdir(folder) if f.lower().endswith(".asf"))
+    if len(asfs) == 1:
+        return os.path.join(folder, asfs[0])
+    if not asfs:
+        raise MocapError("no skeleton: no .asf beside it (give one with --asf)", amc_path)
+    raise MocapError(f"no skeleton: {subject}.asf is not beside it and {len(asfs)} .asf files are"
+                     " (choose one with --asf)", amc_path)
+
+
+def load(path: str, asf=None):
+    """Read a motion file (.amc or .bvh). ``asf``: an ASF path or Skeleton for AMC files."""
+    path = str(path)
+    ext = os.path.splitext(path)[1].lower()
+    if ext == ".bvh":
+        from mocapgeo.io.bvh import read_bvh
+
+        return read_bvh(read_text(path), path)
+    if ext == ".amc":
+        from mocapgeo.io.amc import read_amc
+        from mocapgeo.skeleton.model import Skeleton
+
+        skel = asf if isinstance(asf, Skeleton) else load_skeleton(asf or find_asf(path))
+        return read_amc(read_text(path), skel, path)
+    raise MocapError("not a motion file (expected .amc or .bvh)", path)
+
+
+def dumps(motion, fmt: str) -> str:
+    """The text of ``motion`` in format 'bvh' or 'amc'."""
+    fmt = format_of("", fmt)
+    if fmt == "bvh":
+        from mocapgeo.io.bvh import write_bvh
+
+        return write_bvh(motion)
+    from mocapgeo.io.amc import write_amc
+
+    return write_amc(motion)
+
+
+def save(motion, path: str, fmt: str | None = None) -> None:
+    """Write ``motion`` atomically (temporary file, then rename); '-' writes to stdout."""
+    from mocapgeo.io.atomic import write_text
+
+    write_text(path, dumps(motion, format_of(path, fmt)))

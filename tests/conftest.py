@@ -1,0 +1,31 @@
+"""Test fixtures: where the samples and the shared real data are; skips when shared is absent."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+SAMPLES = ROOT / "data" / "samples"
+SHARED = Path(os.environ.get("MOCAPGEO_SHARED", ROOT.parent / "shared")) / "data"
+SUBJECT16 = SHARED / "cmu" / "subject16"
+
+needs_shared = pytest.mark.skipif(
+    not SUBJECT16.is_dir(),
+    reason=f"the shared data set is not beside the clone ({SHARED} is missing); "
+           "set MOCAPGEO_SHARED to its folder to run these tests",
+)
+
+
+@pytest.fixture(scope="session")
+def samples() -> Path:
+    return SAMPLES
+
+
+@pytest.fixture(scope="session")
+def shared() -> Path:
+    if not SUBJECT16.is_dir():
+        pytest.skip(f"the shared data set is not beside the clone ({SHARED} is missing)")
+    return SHARED
