@@ -13,6 +13,6 @@ Sub-packages are imported lazily so that ``mocapgeo --help`` stays instant.
 
 __version__ = "0.1.0"
 
-from mocapgeo.errors import MocapError  # noqa: E402  (tiny, no heavy imports)
+from mocapgeo.errors import MocapError
 
 __all__ = ["MocapError", "__version__"]

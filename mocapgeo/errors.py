@@ -23,7 +23,7 @@ class MocapError(Exception):
             return f"{self.path}: {self.message}"
         return f"{self.path}:{self.line}: {self.message}"
 
-    def with_path(self, path: str) -> "MocapError":
+    def with_path(self, path: str) -> MocapError:
         """The same error, attributed to ``path`` if it names none yet."""
         if self.path is not None:
             return self

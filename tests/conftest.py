@@ -5,7 +5,18 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+# one BLAS thread, as the command line uses (mocapgeo.cli.main); set before numpy loads
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 import pytest
+from hypothesis import settings
+
+# CI replays the same examples on every run (reproducible verdicts); locally they are random,
+# which is how new failures are found.
+settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLES = ROOT / "data" / "samples"

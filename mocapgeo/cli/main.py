@@ -8,7 +8,14 @@ one line ``path:line: what is wrong`` per bad input, no traceback unless ``--deb
 from __future__ import annotations
 
 import importlib
+import os
 import sys
+
+# Small dense solves and matrix products dominate; BLAS threads only fight the -j workers
+# (measured: a 62-dimensional geodesic 10x slower with threads on a loaded 2-core machine).
+# Set before numpy is first imported; a user's own setting wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 import click
 

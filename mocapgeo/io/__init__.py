@@ -32,10 +32,15 @@ def format_of(path: str, fmt: str | None = None) -> str:
 
 
 def read_text(path: str) -> str:
-    """The file's text, LF and CRLF alike (newlines normalised to LF)."""
+    """The file's text (``'-'``: standard input), LF and CRLF alike (newlines made LF)."""
     try:
-        with open(path, "rb") as fh:
-            data = fh.read()
+        if str(path) == "-":
+            import sys
+
+            data = sys.stdin.buffer.read()
+        else:
+            with open(path, "rb") as fh:
+                data = fh.read()
     except OSError as e:
         raise MocapError(e.strerror or str(e), path) from None
     try:
@@ -70,8 +75,25 @@ def find_asf(amc_path: str) -> str:
 
 
 def load(path: str, asf=None):
-    """Read a motion file (.amc or .bvh). ``asf``: an ASF path or Skeleton for AMC files."""
+    """Read a motion file (.amc or .bvh). ``asf``: an ASF path or Skeleton for AMC files.
+
+    ``'-'`` reads standard input: BVH (it starts with ``HIERARCHY``), or AMC given ``asf``.
+    """
     path = str(path)
+    if path == "-":
+        text = read_text(path)
+        if text.lstrip()[:9].upper() == "HIERARCHY":
+            from mocapgeo.io.bvh import read_bvh
+
+            return read_bvh(text, "<stdin>")
+        if asf is None:
+            raise MocapError("standard input is not BVH; for AMC on stdin give the skeleton"
+                             " with --asf", "<stdin>", 1)
+        from mocapgeo.io.amc import read_amc
+        from mocapgeo.skeleton.model import Skeleton
+
+        skel = asf if isinstance(asf, Skeleton) else load_skeleton(asf)
+        return read_amc(text, skel, "<stdin>")
     ext = os.path.splitext(path)[1].lower()
     if ext == ".bvh":
         from mocapgeo.io.bvh import read_bvh

@@ -63,7 +63,7 @@ def world_positions(motion: Motion, end_sites: bool = True) -> np.ndarray:
     rots, pos = world_transforms(motion)
     if not end_sites:
         return pos
-    ends = [pos[:, i] + rots[i].apply(j.end_site)
+    ends = [pos[:, i] + rots[i].apply(np.array(j.end_site))
             for i, j in enumerate(motion.skeleton.joints) if j.end_site is not None]
     if not ends:
         return pos

@@ -17,9 +17,9 @@ Use :meth:`Motion.angles` for radians.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
-from typing import Iterable, Mapping
 
 import numpy as np
 
@@ -138,7 +138,7 @@ class Skeleton:
         """All rotation columns, root included."""
         return self.columns("root_rotation", "joint_rotation")
 
-    def same_layout(self, other: "Skeleton") -> bool:
+    def same_layout(self, other: Skeleton) -> bool:
         """True if both have the same joints (names, parents) and channels (kind, axis, order)."""
         return (self.names == other.names
                 and [j.parent for j in self.joints] == [j.parent for j in other.joints]
@@ -184,7 +184,7 @@ class Motion:
         return (self.n_frames - 1) * self.frame_time
 
     def with_frames(self, frames: np.ndarray, frame_time: float | None = None,
-                    source: str | None = None) -> "Motion":
+                    source: str | None = None) -> Motion:
         """A new Motion of the same skeleton with other frames (and optionally frame time)."""
         return replace(self, frames=frames,
                        frame_time=self.frame_time if frame_time is None else frame_time,
@@ -201,7 +201,7 @@ class Motion:
             a = a.copy()
         return np.unwrap(a, axis=0) if unwrap and len(a) else a
 
-    def with_angles(self, columns: Iterable[int], radians: np.ndarray) -> "Motion":
+    def with_angles(self, columns: Iterable[int], radians: np.ndarray) -> Motion:
         """A new Motion whose rotation ``columns`` hold ``radians`` (F, k), in the file's unit."""
         cols = np.asarray(list(columns), dtype=np.intp)
         values = np.asarray(radians, dtype=np.float64)

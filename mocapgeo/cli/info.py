@@ -1,0 +1,91 @@
+"""``mocapgeo info``: joints, channels, frames, fps and duration of motion files."""
+
+from __future__ import annotations
+
+import click
+
+from mocapgeo.cli.common import (
+    expand_inputs,
+    keep_going_option,
+    reporter,
+    run_batch,
+    verbosity_options,
+)
+
+
+def describe(motion, path: str, skeleton_path: str | None) -> dict:
+    """Plain-data summary of a motion (what ``--json`` prints for one file)."""
+    sk = motion.skeleton
+    joints = []
+    for j in sk.joints:
+        chans = [f"{sk.channels[c].axis.upper()}{sk.channels[c].kind}" for c in j.channels]
+        joints.append({"name": j.name,
+                       "parent": None if j.parent < 0 else sk.joints[j.parent].name,
+                       "channels": chans, "end_site": j.end_site is not None})
+    return {
+        "path": path,
+        "format": "amc" if sk.source_format == "asf" else sk.source_format,
+        "skeleton": skeleton_path,
+        "n_joints": len(sk.joints),
+        "n_channels": sk.n_channels,
+        "frames": motion.n_frames,
+        "frame_time": motion.frame_time,
+        "fps": motion.fps,
+        "duration": motion.duration,
+        "angle_unit": sk.angle_unit,
+        "joints": joints,
+    }
+
+
+def _text(d: dict, verbose: bool) -> str:
+    skel = f" (skeleton {d['skeleton']})" if d["skeleton"] else ""
+    lines = [f"{d['path']}",
+             f"  format    {d['format']}{skel}",
+             f"  joints    {d['n_joints']}",
+             f"  channels  {d['n_channels']}",
+             f"  frames    {d['frames']}",
+             f"  fps       {d['fps']:.6g} (frame time {d['frame_time']:.6g} s)",
+             f"  duration  {d['duration']:.3f} s"]
+    if verbose:
+        width = max(len(j["name"]) for j in d["joints"])
+        for j in d["joints"]:
+            end = "  +end site" if j["end_site"] else ""
+            lines.append(f"    {j['name']:<{width}}  <- {j['parent'] or '-':<{width}}  "
+                         f"{' '.join(j['channels']) or '(no channels)'}{end}")
+    return "\n".join(lines)
+
+
+@click.command(context_settings={"help_option_names": ["-h", "--help"]})
+@click.argument("inputs", nargs=-1, required=True)
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON list, one object per file.")
+@click.option("--asf", type=click.Path(dir_okay=False),
+              help="Skeleton for AMC inputs (default: the .asf beside each AMC).")
+@keep_going_option
+@verbosity_options
+def info(inputs, as_json, asf, keep_going, quiet, verbose):
+    """Joints, channels, frames, fps and duration of motion files (.amc, .bvh; '-' = BVH on
+    stdin). -v lists the joints and their channels."""
+    import json
+    import os
+
+    from mocapgeo.cli.convert import load_input
+    from mocapgeo.io import find_asf
+
+    rep = reporter(quiet, verbose)
+    paths = expand_inputs(inputs)
+    described: list[dict] = []
+
+    def work(path: str) -> None:
+        motion = load_input(path, asf)
+        skel = None
+        if path != "-" and os.path.splitext(path)[1].lower() == ".amc":
+            skel = asf or find_asf(path)
+        d = describe(motion, path, skel)
+        described.append(d)
+        if not as_json:
+            click.echo(_text(d, verbose > 0))
+
+    status = run_batch(paths, work, rep, keep_going)
+    if as_json:
+        click.echo(json.dumps(described, indent=2))
+    return status

@@ -1,0 +1,245 @@
+"""Any motion -> its normalised BVH form, with the same joint world positions on every frame.
+
+The normalised form (what :func:`mocapgeo.io.bvh.write_bvh` writes) is read the same way by
+every BVH consumer, whatever it does with OFFSETs of joints that carry position channels:
+
+- joints in file order (depth-first); identity axes, intrinsic Euler (upper case), exactly 3
+  rotation channels on every joint;
+- the root has OFFSET 0 0 0 and Xposition Yposition Zposition (its rest offset folded in);
+- a non-root joint's position channels are folded into its OFFSET when constant over the
+  motion; when they vary, the joint gets all 3 position channels and OFFSET 0 0 0;
+- every leaf has an End Site (a leaf without one continues its incoming bone; see
+  :func:`synthetic_end_site`).
+
+Rotation values are copied exactly where the joint already is BVH-like (identity axis; an
+extrinsic ASF sequence is the reversed intrinsic one), unwrapped in time when the source is not
+BVH.  Otherwise (an ASF ``axis`` C, or an ASF root, which gets heading-first ``ROOT_ORDER``) the
+local rotation C E C^-1 is re-expressed as intrinsic Euler angles in an order chosen per joint from
+the skeleton alone (:func:`rotation_order`), by an extraction that is exact at gimbal lock and
+continuous in time (:func:`euler_angles`).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from itertools import permutations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from mocapgeo.skeleton.kinematics import local_rotations, skeleton_height
+from mocapgeo.skeleton.model import Channel, Joint, Motion, Skeleton
+
+#: rotation order of a joint without rotation channels when the skeleton suggests none
+DEFAULT_ORDER = "ZXY"
+#: length of a synthetic End Site when the leaf's incoming bone has zero length, as a fraction
+#: of the skeleton height
+END_SITE_FRACTION = 0.05
+#: order of a converted (non-BVH) root: heading (y, up), pitch (x), roll (z)
+ROOT_ORDER = "YXZ"
+#: one turn in degrees: the period of unwrapping angles copied from a non-BVH source
+FULL_TURN_DEG = 360.0
+_AXES = "XYZ"
+_CYCLIC = {"XYZ", "YZX", "ZXY"}
+
+
+def _is_identity(m: np.ndarray) -> bool:
+    return bool(np.array_equal(m, np.eye(3)))
+
+
+def complete_order(axes: str) -> tuple[str, list[int]]:
+    """A 3-axis intrinsic order containing ``axes`` (upper case, in order), and their slots.
+
+    Missing axes get angle 0, which leaves the rotation unchanged wherever they are inserted;
+    they go in the middle slot, so that the middle angle (the one whose +-90 degrees is gimbal
+    lock) is the one that stays near 0.  'ZX' -> ('ZYX', [0, 2]); 'X' -> ('XYZ', [0]).
+    """
+    if len(axes) == 3:
+        return axes, [0, 1, 2]
+    missing = [a for a in _AXES if a not in axes]
+    if len(axes) == 2:
+        return axes[0] + missing[0] + axes[1], [0, 2]
+    if len(axes) == 1:
+        return axes + "".join(missing), [0]
+    return DEFAULT_ORDER, []
+
+
+def rotation_order(joint: Joint, source_format: str = "bvh") -> str:
+    """Intrinsic 3-axis order (e.g. 'ZXY') for a joint that has rotation channels.
+
+    The root of a non-BVH skeleton gets ``ROOT_ORDER`` (heading about the up axis y first, so
+    that turning never approaches gimbal lock; ASF roots are extrinsic 'xyz' = intrinsic 'ZYX',
+    whose middle angle is the heading).  Other joints with an identity axis keep their own
+    sequence (an extrinsic 'xyz' is intrinsic 'ZYX'), completed to 3 axes.  With an
+    axis C, each degree of freedom rotates about C e_k; these are assigned to the coordinate
+    axes they are closest to (best of the permutations), then completed by
+    :func:`complete_order`.  Depends on the skeleton only, so every take of it gets the same.
+    """
+    if joint.parent < 0 and source_format != "bvh":
+        return ROOT_ORDER
+    seq = joint.euler.upper()
+    if joint.euler.islower():
+        seq = seq[::-1]
+    if _is_identity(joint.axis):
+        return complete_order(seq)[0]
+    dirs = [joint.axis[:, _AXES.index(a)] for a in seq]
+    best = max(permutations(_AXES, len(seq)),
+               key=lambda p: sum(abs(d[_AXES.index(a)]) for d, a in zip(dirs, p)))
+    return complete_order("".join(best))[0]
+
+
+def _wrap(x: np.ndarray) -> np.ndarray:
+    return (x + np.pi) % (2 * np.pi) - np.pi
+
+
+def euler_angles(rot: Rotation, order: str) -> np.ndarray:
+    """(F, 3) intrinsic Tait-Bryan angles (radians) of the (F,) rotations ``rot``, continuous.
+
+    Exact everywhere (the middle angle from a well-conditioned atan2, the first from the last
+    column, the third from what remains, so that even at gimbal lock the angles reproduce the
+    rotation to rounding).  Continuity: each frame takes whichever of the two solutions
+    (a, b, c) and (a + pi, pi - b, c + pi) is closer to the previous frame, then every angle is
+    unwrapped along time (the 2 pi shift nearest the previous frame).
+    """
+    i, j, k = (_AXES.index(a) for a in order)
+    s = 1.0 if order in _CYCLIC else -1.0
+    r = rot.as_matrix().reshape(-1, 3, 3)
+    b = np.arctan2(s * r[:, i, k], np.hypot(r[:, j, k], r[:, k, k]))
+    a = np.arctan2(-s * r[:, j, k], r[:, k, k])
+    q = (Rotation.from_euler(order[:2], np.column_stack([a, b])).inv() * rot).as_matrix()
+    q = q.reshape(-1, 3, 3)
+    c = np.arctan2(s * q[:, j, i], q[:, i, i])
+    one = np.column_stack([a, b, c])
+    other = np.column_stack([a + np.pi, np.pi - b, c + np.pi])
+    if len(one) > 1:
+        stay = (_wrap(np.diff(one, axis=0)) ** 2).sum(axis=1)
+        switch = (_wrap(other[1:] - one[:-1]) ** 2).sum(axis=1)
+        flag = np.concatenate([[0], np.cumsum(switch < stay) % 2]).astype(bool)
+        one = np.where(flag[:, None], other, one)
+    return np.unwrap(_wrap(one), axis=0)
+
+
+def synthetic_end_site(skeleton: Skeleton, joint: int) -> np.ndarray:
+    """(3,) End Site for a leaf that has none: its incoming bone continued (same vector).
+
+    A leaf whose offset is zero gets ``END_SITE_FRACTION`` of the skeleton height along +y.
+    """
+    off = skeleton.joints[joint].offset
+    if np.any(off != 0):
+        return np.array(off)
+    height = skeleton_height(skeleton) or 1.0
+    return np.array([0.0, END_SITE_FRACTION * height, 0.0])
+
+
+def _common_order(skeleton: Skeleton) -> str:
+    orders = Counter(rotation_order(j, skeleton.source_format) for j in skeleton.joints
+                     if j.euler)
+    return max(sorted(orders), key=orders.get) if orders else DEFAULT_ORDER
+
+
+def _rotation_values(motion: Motion, index: int, default: str) -> tuple[str, np.ndarray]:
+    """(order, (F, 3) degrees) of joint ``index`` in normalised form."""
+    sk = motion.skeleton
+    j = sk.joints[index]
+    cols = [c for c in j.channels if sk.channels[c].kind == "rotation"]
+    F = motion.n_frames
+    out = np.zeros((F, 3))
+    if not cols:
+        return default, out
+    order = rotation_order(j, sk.source_format)
+    seq = j.euler.upper()[::-1] if j.euler.islower() else j.euler.upper()
+    if _is_identity(j.axis) and order == complete_order(seq)[0]:
+        values = motion.frames[:, cols]
+        if sk.angle_unit == "rad":
+            values = np.rad2deg(values)
+        if j.euler.islower():
+            values = values[:, ::-1]
+        if sk.source_format != "bvh":
+            values = np.unwrap(values, axis=0, period=FULL_TURN_DEG)
+        out[:, complete_order(seq)[1]] = values
+        return order, out
+    return order, np.rad2deg(euler_angles(local_rotations(motion, index), order))
+
+
+def depth_first(skeleton: Skeleton) -> list[int]:
+    """Joint indices in BVH file order: depth-first, children in index order."""
+    kids: list[list[int]] = [[] for _ in skeleton.joints]
+    for i, j in enumerate(skeleton.joints):
+        if j.parent >= 0:
+            kids[j.parent].append(i)
+    order, todo = [], [0]
+    while todo:
+        i = todo.pop()
+        order.append(i)
+        todo.extend(reversed(kids[i]))
+    return order
+
+
+def is_normalised(skeleton: Skeleton) -> bool:
+    """True if ``skeleton`` already has the normalised BVH layout described above."""
+    if skeleton.source_format != "bvh" or skeleton.angle_unit != "deg":
+        return False
+    if depth_first(skeleton) != list(range(len(skeleton.joints))):
+        return False
+    for i, j in enumerate(skeleton.joints):
+        kinds = [(skeleton.channels[c].kind, skeleton.channels[c].axis) for c in j.channels]
+        rot = kinds[-3:]
+        if (not _is_identity(j.axis) or len(j.euler) != 3 or not j.euler.isupper()
+                or [k for k, _ in rot] != ["rotation"] * 3):
+            return False
+        if len(kinds) == 6:
+            if [k for k in kinds[:3]] != [("position", a) for a in "xyz"] or np.any(j.offset):
+                return False
+        elif len(kinds) != 3 or i == 0:
+            return False
+        if j.end_site is None and not skeleton.children(i):
+            return False
+    return True
+
+
+def to_bvh(motion: Motion) -> Motion:
+    """The same motion on a normalised BVH skeleton (degrees); world positions unchanged.
+
+    ``motion`` is not modified; an already normalised motion is returned as is.
+    """
+    sk = motion.skeleton
+    if is_normalised(sk):
+        return motion
+    F = motion.n_frames
+    default = _common_order(sk)
+    joints: list[Joint] = []
+    channels: list[Channel] = []
+    columns: list[np.ndarray] = []
+    order = depth_first(sk)
+    new_index = {old: new for new, old in enumerate(order)}
+    for n, i in enumerate(order):
+        j = sk.joints[i]
+        pos = {sk.channels[c].axis: motion.frames[:, c] for c in j.channels
+               if sk.channels[c].kind == "position"}
+        values = np.column_stack([pos.get(a, np.full(F, j.offset[k]))
+                                  for k, a in enumerate("xyz")])
+        offset = j.offset
+        keep_position = i == 0 or (pos and np.any(values != values[:1]))
+        if keep_position:
+            offset = np.zeros(3)
+        elif pos:
+            offset = values[0]
+        seq, rot = _rotation_values(motion, i, default)
+        idx = []
+        if keep_position:
+            for a in "xyz":
+                idx.append(len(channels))
+                channels.append(Channel(n, "position", a))
+            columns.append(values)
+        for a in seq:
+            idx.append(len(channels))
+            channels.append(Channel(n, "rotation", a.lower()))
+        columns.append(rot)
+        end = j.end_site
+        if end is None and not sk.children(i):
+            end = synthetic_end_site(sk, i)
+        parent = -1 if j.parent < 0 else new_index[j.parent]
+        joints.append(Joint(j.name, parent, offset, tuple(idx), seq, end_site=end))
+    skeleton = Skeleton(tuple(joints), tuple(channels), angle_unit="deg", source_format="bvh",
+                        meta=dict(sk.meta))
+    return Motion(skeleton, np.column_stack(columns), motion.frame_time, motion.source)
