@@ -1,0 +1,243 @@
+"""Motions as curves, resampling, and the exactly invertible SRV map (MATH.md s.1-2).
+
+A *curve* is an (N, n) float64 array of points in R^n (n = number of channels used).
+
+- open curve: N = M + 1 points at t_k = k / M on [0, 1] (M segments);
+- closed curve: N = M points at t_k = k / M on the circle [0, 1); segment M - 1 runs from the
+  last point back to the first.  A clip of F frames read as a loop gives M = F segments: the
+  frames are c_0..c_{F-1} and the closing segment c_{F-1} -> c_0 is one more segment, as for a
+  loop window whose frame F would repeat frame 0.
+
+The SRV q (M, n) has q_k = v_k / sqrt|v_k|, v_k = (c_{k+1} - c_k) / h, h = 1 / M (q_k = 0 where
+v_k = 0); |q|^2 = h sum |q_k|^2 is the curve's length (in radians of joint space).  Its inverse
+c_{k+1} = c_k + h q_k |q_k| needs the start point c_0.  :class:`SRVCurve` bundles the unit SRV
+with the length and start point that undo the normalization.
+
+Motion -> curve uses the rotation channels (root and joints), in radians, unwrapped along time;
+the root translation joins only when a ``translation_scale`` (length units per radian) is
+given: its columns are divided by the scale.  Curve columns follow the frame columns' order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: resampling kinds understood by :func:`resample`
+KINDS = ("linear", "cubic")
+
+
+@dataclass(frozen=True, eq=False)
+class SRVCurve:
+    """A unit SRV with what undoes the normalization.
+
+    q: (M, n) unit SRV; length: the curve's length (|R[c]|^2, > 0); start: (n,) point c_0;
+    closed: whether q describes a closed curve (M points) or an open one (M + 1 points).
+    """
+
+    q: np.ndarray
+    length: float
+    start: np.ndarray
+    closed: bool
+
+    def __post_init__(self):
+        q = np.array(self.q, dtype=np.float64, copy=True)
+        s = np.array(self.start, dtype=np.float64, copy=True)
+        if q.ndim != 2 or s.shape != (q.shape[1],):
+            raise ValueError(f"q must be (M, n) and start (n,), got {q.shape} and {s.shape}")
+        q.setflags(write=False)
+        s.setflags(write=False)
+        object.__setattr__(self, "q", q)
+        object.__setattr__(self, "start", s)
+        object.__setattr__(self, "length", float(self.length))
+        object.__setattr__(self, "closed", bool(self.closed))
+
+    def curve(self) -> np.ndarray:
+        """The curve: (M + 1, n) open or (M, n) closed."""
+        return srv_inverse(self.q * np.sqrt(self.length), self.start, self.closed)
+
+    def with_q(self, q: np.ndarray) -> SRVCurve:
+        """Same length, start point and closedness, another unit SRV (e.g. a projected one)."""
+        return SRVCurve(q, self.length, self.start, self.closed)
+
+
+# -- SRV map ---------------------------------------------------------------------------------
+
+def _velocities(curve: np.ndarray, closed: bool) -> np.ndarray:
+    c = np.asarray(curve, dtype=np.float64)
+    if c.ndim != 2:
+        raise ValueError(f"curve must be (N, n), got shape {c.shape}")
+    if closed:
+        if len(c) < 2:
+            raise ValueError("a closed curve needs at least 2 points")
+        d = np.roll(c, -1, axis=0) - c
+        return d * len(c)
+    if len(c) < 2:
+        raise ValueError("an open curve needs at least 2 points")
+    return np.diff(c, axis=0) * (len(c) - 1)
+
+
+def srv(curve: np.ndarray, closed: bool = False) -> np.ndarray:
+    """SRV q (M, n) of a curve ((M+1, n) open, (M, n) closed); not normalized."""
+    v = _velocities(curve, closed)
+    speed = np.linalg.norm(v, axis=1)
+    root = np.sqrt(speed)
+    return np.divide(v, root[:, None], out=np.zeros_like(v), where=root[:, None] > 0)
+
+
+def srv_inverse(q: np.ndarray, start: np.ndarray, closed: bool = False) -> np.ndarray:
+    """Exact inverse of :func:`srv`: c_{k+1} = c_k + h q_k |q_k| from c_0 = ``start``.
+
+    q: (M, n); start: (n,).  Returns (M + 1, n) for open curves, (M, n) for closed ones (the
+    last segment is the closing one; it ends at c_0 only when G(q) = 0).
+    """
+    q = np.asarray(q, dtype=np.float64)
+    start = np.asarray(start, dtype=np.float64)
+    if q.ndim != 2 or start.shape != (q.shape[1],):
+        raise ValueError(f"q must be (M, n) and start (n,), got {q.shape} and {start.shape}")
+    m = q.shape[0]
+    steps = q * np.linalg.norm(q, axis=1)[:, None] / m
+    c = np.empty((m + 1, q.shape[1]))
+    c[0] = start
+    np.cumsum(steps, axis=0, out=c[1:])
+    c[1:] += start
+    return c[:m] if closed else c
+
+
+def normalize(q: np.ndarray) -> tuple[np.ndarray, float]:
+    """(q / |q|, length): the unit SRV and the curve length |q|^2 that undoes it."""
+    q = np.asarray(q, dtype=np.float64)
+    length = float(np.sum(q * q) / q.shape[0])
+    if not length > 0:
+        raise ValueError("the curve does not move (zero length): it has no unit SRV")
+    return q / np.sqrt(length), length
+
+
+def to_srv(curve: np.ndarray, closed: bool = False) -> SRVCurve:
+    """:class:`SRVCurve` of a curve ((M+1, n) open, (M, n) closed)."""
+    qu, length = normalize(srv(curve, closed))
+    return SRVCurve(qu, length, np.asarray(curve, dtype=np.float64)[0], closed)
+
+
+# -- resampling ------------------------------------------------------------------------------
+
+def sample_times(n_points: int, closed: bool) -> np.ndarray:
+    """Parameters of the points of a curve: k/(N-1) on [0, 1] open, k/N on the circle closed."""
+    if closed:
+        return np.arange(n_points) / n_points
+    return np.linspace(0.0, 1.0, n_points)
+
+
+def evaluate(curve: np.ndarray, t: np.ndarray, closed: bool = False,
+             kind: str = "linear") -> np.ndarray:
+    """The curve through ``curve``'s points evaluated at parameters ``t`` (T,) -> (T, n).
+
+    Points sit at :func:`sample_times`; closed curves are periodic (t taken modulo 1),
+    open ones are clamped to [0, 1].  kind: 'linear' or 'cubic' (scipy CubicSpline,
+    periodic for closed curves, not-a-knot for open ones; linear below 4 points).
+    """
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, not {kind!r}")
+    c = np.asarray(curve, dtype=np.float64)
+    t = np.asarray(t, dtype=np.float64)
+    knots = sample_times(len(c), closed)
+    if closed:
+        knots = np.append(knots, 1.0)
+        c = np.vstack([c, c[:1]])
+        t = np.mod(t, 1.0)
+    else:
+        t = np.clip(t, 0.0, 1.0)
+    if kind == "cubic" and len(c) >= 4:
+        from scipy.interpolate import CubicSpline
+
+        spline = CubicSpline(knots, c, axis=0, bc_type="periodic" if closed else "not-a-knot")
+        return spline(t)
+    idx = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, len(knots) - 2)
+    w = (t - knots[idx]) / (knots[idx + 1] - knots[idx])
+    return c[idx] * (1.0 - w)[:, None] + c[idx + 1] * w[:, None]
+
+
+def resample(curve: np.ndarray, m: int, closed: bool = False,
+             kind: str = "linear") -> np.ndarray:
+    """The curve resampled to ``m`` segments: (m + 1, n) open on [0, 1], (m, n) closed."""
+    if m < 1 or (closed and m < 2):
+        raise ValueError(f"cannot resample to {m} segments")
+    n_points = m if closed else m + 1
+    return evaluate(curve, sample_times(n_points, closed), closed, kind)
+
+
+# -- motions ---------------------------------------------------------------------------------
+
+def curve_columns(skeleton, translation_scale: float | None = None) -> np.ndarray:
+    """Frame columns (ascending) that make the curve: rotations, plus root translation if scaled."""
+    groups = ["root_rotation", "joint_rotation"]
+    if translation_scale is not None:
+        groups.append("root_translation")
+    return skeleton.columns(*groups)
+
+
+def _column_scales(skeleton, cols: np.ndarray, translation_scale: float | None) -> np.ndarray:
+    """Per curve column: 1 for rotations, ``translation_scale`` for positions."""
+    if translation_scale is not None and not (np.isfinite(translation_scale)
+                                              and translation_scale > 0):
+        raise ValueError(f"translation_scale must be positive, got {translation_scale}")
+    kinds = [skeleton.channels[c].kind for c in cols]
+    return np.array([translation_scale if k == "position" else 1.0 for k in kinds])
+
+
+def _is_rotation(skeleton, cols: np.ndarray) -> np.ndarray:
+    return np.array([skeleton.channels[c].kind == "rotation" for c in cols], dtype=bool)
+
+
+def motion_to_curve(motion, translation_scale: float | None = None) -> np.ndarray:
+    """(F, n) curve of a Motion: radians (unwrapped) and, if scaled, root translation / scale.
+
+    The F frames are the points of an open curve with M = F - 1 segments, or of a closed curve
+    with M = F segments (the loop closes from the last frame to the first).
+    """
+    sk = motion.skeleton
+    cols = curve_columns(sk, translation_scale)
+    scales = _column_scales(sk, cols, translation_scale)
+    rot = _is_rotation(sk, cols)
+    out = np.empty((motion.n_frames, len(cols)))
+    out[:, rot] = motion.angles(cols[rot])
+    out[:, ~rot] = motion.frames[:, cols[~rot]] / scales[~rot]
+    return out
+
+
+def curve_to_motion(curve: np.ndarray, motion, n_frames: int | None = None,
+                    closed: bool = False, translation_scale: float | None = None,
+                    kind: str = "linear", frame_time: float | None = None):
+    """A Motion like ``motion`` whose curve columns hold ``curve`` resampled to ``n_frames``.
+
+    curve: (N, n) in the layout of :func:`motion_to_curve` (same ``translation_scale``);
+    open: its points span [0, 1] and map to frames 0..n_frames-1 (first and last kept);
+    closed: its N points go round the circle and frame j is at t = j / n_frames (frame
+    n_frames would repeat frame 0).  Columns outside the curve (e.g. root translation when not
+    scaled) are resampled linearly from ``motion`` on the same time grid.  n_frames defaults
+    to N; frame_time defaults to ``motion.frame_time``.  Angles are written unwrapped, in the
+    file's unit.
+    """
+    sk = motion.skeleton
+    c = np.asarray(curve, dtype=np.float64)
+    cols = curve_columns(sk, translation_scale)
+    if c.ndim != 2 or c.shape[1] != len(cols):
+        raise ValueError(f"curve must be (N, {len(cols)}), got {c.shape}")
+    n_frames = len(c) if n_frames is None else int(n_frames)
+    if n_frames < 1:
+        raise ValueError(f"n_frames must be positive, got {n_frames}")
+    t = sample_times(n_frames, closed) if n_frames > 1 else np.zeros(1)
+    values = evaluate(c, t, closed, kind)
+    src_t = sample_times(motion.n_frames, closed) if motion.n_frames > 1 else np.zeros(1)
+    frames = np.empty((n_frames, sk.n_channels))
+    for j in range(sk.n_channels):
+        frames[:, j] = np.interp(t, src_t, motion.frames[:, j])
+    scales = _column_scales(sk, cols, translation_scale)
+    is_rot = _is_rotation(sk, cols)
+    rot_values = values[:, is_rot]
+    if sk.angle_unit == "deg":
+        rot_values = np.rad2deg(rot_values)
+    frames[:, cols[is_rot]] = rot_values
+    frames[:, cols[~is_rot]] = values[:, ~is_rot] * scales[~is_rot]
+    return motion.with_frames(frames, frame_time=frame_time)
