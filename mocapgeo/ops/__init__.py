@@ -1,0 +1,1 @@
+"""Operations on motions built on the manifold core: loopify, blend, distance, cluster."""

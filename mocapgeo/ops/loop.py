@@ -1,0 +1,328 @@
+"""loopify: a seamless cyclic animation from a captured take (paper Sec. 4.1, plus a C1 seam).
+
+Pipeline for a window of frames i..j (frame j would repeat frame i, M = j - i segments):
+
+1. root motion is split (``rootmotion``): the per-cycle travel and turn are taken out, the
+   horizontal track's periodic rest and the (turned-back) root rotation stay;
+2. the curve c (M + 1, n): every rotation channel in radians (unwrapped), plus the root height,
+   the periodic horizontal track and any other position channel divided by
+   ``LENGTH_PER_RADIAN`` skeleton heights (so 1 rad of a joint weighs like half a body height
+   of travel);
+3. its SRV q (M, n), normalized; the velocity jump across the seam (q_0 against q_{M-1}, which
+   closure alone leaves, the paper's eq. 14) is spread over a raised-cosine ramp of 2L frames
+   on the circle (``seam_ramp``), so the seam is C1: velocity no rougher there than inside;
+4. projection onto the closed curves (Algorithm 1, ``manifold.closed.project``), then the exact
+   inverse with the window's own length; the start point is then moved, per channel, to the
+   middle of the range of the differences to the original (the constant that halves the
+   largest change; the paper keeps c_0, which puts the whole closing correction on the
+   last frames);
+5. the new angles and root are written back; the drift is put back unless ``in_place``.
+
+The result holds M frames: played in a loop, frame 0 follows frame M - 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from mocapgeo.errors import MocapError
+from mocapgeo.manifold import closed
+from mocapgeo.manifold.curves import normalize, srv, srv_inverse
+from mocapgeo.ops import rootmotion, seam
+from mocapgeo.ops.window import Window, find_window, pose_features
+from mocapgeo.skeleton.kinematics import point_names, skeleton_height, world_positions
+from mocapgeo.skeleton.model import Motion
+
+#: length channels join the curve at this many skeleton heights per radian
+LENGTH_PER_RADIAN = 0.5
+#: the seam ramp may add at most this fraction of the median frame-to-frame SRV change
+RAMP_SLOPE = 0.5
+#: shortest half-width of the seam ramp (frames)
+MIN_RAMP = 2
+#: longest half-width of the seam ramp, as a fraction of the window
+MAX_RAMP_FRACTION = 0.25
+#: ways to choose the start point of the inverse
+ANCHORS = ("midrange", "start")
+
+
+@dataclass(frozen=True, eq=False)
+class LoopResult:
+    """A loop and how it was made.
+
+    motion: the loop (M frames); window: the frames used; report: JSON-ready dict (see
+    :func:`build_report`); before / after: (M + 1, k) / (M + 1, k) rotation channels in radians
+    of the original window and of the loop (its last row = the closing end, = row 0);
+    columns: the rotation columns of ``before``/``after``; ramp: seam-ramp half-width (frames);
+    curve_before / curve_after: the whole curves (M + 1, n); source_frames: the window's
+    frames (M + 1, C) as read; split, layout: how the curve was built; displacement: (2,)
+    root travel (x, z) per cycle in file axes (see :func:`cycle_displacement`).
+    """
+
+    motion: Motion
+    window: Window
+    report: dict
+    before: np.ndarray
+    after: np.ndarray
+    columns: np.ndarray
+    ramp: int
+    curve_before: np.ndarray
+    curve_after: np.ndarray
+    source_frames: np.ndarray
+    split: rootmotion.RootSplit
+    layout: _Layout
+    displacement: np.ndarray
+
+
+def in_place_motions(motion: Motion, result: LoopResult) -> tuple[Motion, Motion]:
+    """The original window and the loop without root travel and turn, M + 1 frames each.
+
+    Frame M is the closing end: the captured frame j before, the end of the closing segment
+    (= frame 0) after.  These are what the world-space seam measures compare.
+    """
+    sk = motion.skeleton
+    return tuple(motion.with_frames(_frames(result.source_frames, c, result.split,
+                                            result.layout, sk, True))
+                 for c in (result.curve_before, result.curve_after))
+
+
+def seam_ramp(q: np.ndarray, slope: float = RAMP_SLOPE) -> tuple[np.ndarray, int]:
+    """Spread the jump J = q_0 - q_{M-1} of an SRV (M, n) on the circle over a smooth ramp.
+
+    q'_k = q_k + J (S(u_k) - H(u_k)), u_k the signed distance (frames, +-1/2 at the seam) from
+    the seam, S the raised-cosine step from 0 at u = -L to 1 at u = L, H the unit step: the
+    jump becomes J sin(pi / 4L) and each frame near the seam gets at most that much more
+    change (the whole jump is replaced: on noisy capture the neighbours' steps are no better
+    estimate of the true acceleration than zero).  L is chosen so that this is ``slope`` times the median frame-to-frame change of q.
+    S - H is odd about the seam, so the ramp moves the curve only near the seam.
+    Returns (q', L); q is not modified.
+    """
+    q = np.asarray(q, dtype=np.float64)
+    m = len(q)
+    jump = q[0] - q[-1]
+    size = float(np.linalg.norm(jump))
+    med = float(np.median(np.linalg.norm(np.diff(q, axis=0), axis=1))) if m > 2 else 0.0
+    max_ramp = max(1, int(m * MAX_RAMP_FRACTION))
+    if size == 0.0:
+        return q.copy(), 0
+    want = np.pi * size / (4.0 * slope * med) if med > 0 else float(max_ramp)
+    half = int(min(max_ramp, max(MIN_RAMP, np.ceil(want))))
+    half = min(half, m // 2)
+    u = np.arange(half) + 0.5
+    step = 0.5 * (1.0 + np.sin(0.5 * np.pi * u / half))  # S(u) for u > 0
+    out = q.copy()
+    out[:half] -= jump * (1.0 - step)[:, None]           # after the seam: S - 1
+    out[m - half:] += jump * (1.0 - step)[::-1, None]    # before the seam: S(-u) = 1 - S(u)
+    return out, half
+
+
+def resolve_window(motion: Motion, start: int | None, end: int | None, cycles: int | None,
+                   features=None) -> Window:
+    """The window asked for: ``start``/``end`` frames if both given, else the best one found."""
+    f = motion.n_frames
+    if start is None and end is None:
+        return find_window(motion, cycles, features)
+    if start is None or end is None:
+        auto = find_window(motion, cycles, features)
+        length = auto.n_frames
+        start = end - length if start is None else start
+        end = start + length if end is None else end
+    if not (0 <= start < end <= f - 1):
+        raise MocapError(f"window {start}..{end} does not fit: it needs 0 <= start < end <= "
+                         f"{f - 1} (frame 'end' is the one the loop returns to)",
+                         motion.source or None)
+    if end - start < 3:
+        raise MocapError(f"window {start}..{end} is too short: a loop needs 3 frames at least",
+                         motion.source or None)
+    return Window(int(start), int(end), None, None, float("nan"), "user")
+
+
+def _length_columns(motion: Motion, lay: rootmotion.RootLayout) -> np.ndarray:
+    """Position columns that join the curve as they are (all but the root's x and z)."""
+    skip = {lay.position[a] for a in rootmotion.HORIZONTAL} if lay.travels else set()
+    return np.array([c for c, ch in enumerate(motion.skeleton.channels)
+                     if ch.kind == "position" and c not in skip], dtype=np.intp)
+
+
+@dataclass(frozen=True, eq=False)
+class _Layout:
+    """Where each curve column comes from: rotation columns, length columns, the track."""
+
+    rot: np.ndarray       # frame columns of the rotation channels
+    root_pos: np.ndarray  # positions of the root rotation columns within ``rot``
+    length: np.ndarray    # frame columns of length channels in the curve
+    travels: bool         # two more curve columns: the periodic horizontal track
+    scale: float          # length units per curve radian
+
+
+def _curve(window: Motion, split: rootmotion.RootSplit, lay: _Layout) -> np.ndarray:
+    """(M + 1, n) curve of the window (see the module docstring)."""
+    ang = window.angles(lay.rot)
+    if len(lay.root_pos):
+        ang[:, lay.root_pos] = split.angles
+    parts = [ang, window.frames[:, lay.length] / lay.scale]
+    if lay.travels:
+        parts.append(split.periodic / lay.scale)
+    return np.concatenate(parts, axis=1)
+
+
+def _frames(template: np.ndarray, curve: np.ndarray, split: rootmotion.RootSplit,
+            lay: _Layout, skeleton, in_place: bool) -> np.ndarray:
+    """Frames (F, C) in file units from a curve (F, n), the other columns from ``template``."""
+    out = np.array(template[:len(curve)], dtype=np.float64)
+    k = len(lay.rot)
+    ang = np.array(curve[:, :k])
+    periodic = curve[:, k + len(lay.length):] * lay.scale if lay.travels else np.zeros(
+        (len(curve), 2))
+    h, root_ang = rootmotion.join_root(split, skeleton, periodic, ang[:, lay.root_pos],
+                                       in_place)
+    ang[:, lay.root_pos] = root_ang
+    out[:, lay.rot] = np.rad2deg(ang) if skeleton.angle_unit == "deg" else ang
+    out[:, lay.length] = curve[:, k:k + len(lay.length)] * lay.scale
+    if lay.travels:
+        for a, col in zip(rootmotion.HORIZONTAL, range(2)):
+            out[:, split.layout.position[a]] = h[:, col]
+    return out
+
+
+def loopify(motion: Motion, start: int | None = None, end: int | None = None,
+            cycles: int | None = None, in_place: bool = False, smooth_seam: bool = True,
+            anchor: str = "midrange") -> LoopResult:
+    """Make ``motion`` loop (see the module docstring). The input is never modified.
+
+    start, end: window frames (end = the frame the loop returns to, exclusive); cycles: ask
+    the search for this many gait cycles; in_place: leave out the root's travel and turn;
+    smooth_seam: the C1 seam ramp (False = the paper's closure only); anchor: 'midrange'
+    or 'start' (keep frame i's pose, as the paper).
+    """
+    if anchor not in ANCHORS:
+        raise ValueError(f"anchor must be one of {ANCHORS}, not {anchor!r}")
+    sk = motion.skeleton
+    height = skeleton_height(sk) or 1.0
+    features = pose_features(motion, height) if (start is None or end is None) else None
+    win = resolve_window(motion, start, end, cycles, features)
+    window = motion.with_frames(motion.frames[win.start:win.end + 1])
+    m = win.n_frames
+    split = rootmotion.split_root(window)
+    rot = sk.rotation_columns()
+    lay = _Layout(rot, np.nonzero(np.isin(rot, split.layout.rotation))[0],
+                  _length_columns(motion, split.layout), split.layout.travels,
+                  LENGTH_PER_RADIAN * height)
+    x = _curve(window, split, lay)
+    try:
+        qu, length = normalize(srv(x, closed=False))
+    except ValueError:
+        raise MocapError("the window does not move: nothing to loop",
+                         motion.source or None) from None
+    ramp = 0
+    if smooth_seam:
+        qu, ramp = seam_ramp(qu)
+    qc, info = closed.project(qu, info=True)
+    full = srv_inverse(qc * np.sqrt(length), x[0], closed=False)
+    if anchor == "midrange":
+        diff = x[:m] - full[:m]
+        full = full + 0.5 * (diff.max(axis=0) + diff.min(axis=0))
+    frames = _frames(window.frames, full[:m], split, lay, sk, in_place)
+    looped = motion.with_frames(frames)
+    displacement = cycle_displacement(_frames(window.frames, full, split, lay, sk, False), split)
+    k = len(rot)
+    result = LoopResult(looped, win, {}, x[:, :k], full[:, :k], rot, ramp, x, full,
+                        window.frames, split, lay, displacement)
+    return replace(result, report=build_report(motion, result, info, in_place))
+
+
+def cycle_displacement(frames: np.ndarray, split: rootmotion.RootSplit) -> np.ndarray:
+    """(2,) root travel (x, z) from frame 0 to the next cycle's frame 0, in file axes.
+
+    frames: (M + 1, C) the loop with its drift and its closing end as the last row.  The next
+    cycle is this one turned by ``split.turn`` about the vertical through frame 0's root, then
+    moved by this displacement.
+    """
+    if not split.layout.travels:
+        return np.zeros(2)
+    cols = [split.layout.position[a] for a in rootmotion.HORIZONTAL]
+    return frames[-1, cols] - frames[0, cols]
+
+
+def _channel_names(sk, cols) -> list[str]:
+    return [f"{sk.joints[sk.channels[c].joint].name}.{sk.channels[c].kind[0]}"
+            f"{sk.channels[c].axis}" for c in cols]
+
+
+def _num(x: float, digits: int = 6):
+    """JSON-safe float: rounded to ``digits`` significant digits, None for NaN/inf."""
+    x = float(x)
+    return float(f"{x:.{digits}g}") if np.isfinite(x) else None
+
+
+def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool) -> dict:
+    """Report dict: window, seam before/after (eqs. 10-12), angle changes, root displacement.
+
+    Angles in degrees, velocity gaps in degrees per second, world distances in file length
+    units; 'jerk_ratio' = velocity change at the seam / median inside the loop; 'step_ratio' =
+    world step at the seam / median frame-to-frame movement (both 1 = as smooth as inside).
+    """
+    sk = motion.skeleton
+    win, split, lay, ramp = result.window, result.split, result.layout, result.ramp
+    x, full = result.curve_before, result.curve_after
+    m = win.n_frames
+    h = motion.frame_time
+    k = len(lay.rot)
+    a_before = seam.angle_seam(x[:m, :k], x[m, :k], h)
+    a_after = seam.angle_seam(full[:m, :k], full[m, :k], h)
+    ip_before, ip_after = in_place_motions(motion, result)
+    both = world_positions(ip_before.with_frames(np.vstack([ip_before.frames, ip_after.frames])))
+    wb, wa = both[:m + 1], both[m + 1:]
+    w_before = seam.world_seam(wb[:m], wb[m])
+    w_after = seam.world_seam(wa[:m], wa[m])
+    change = np.rad2deg(full[:m, :k] - x[:m, :k])
+    rms = np.sqrt(np.mean(change ** 2, axis=0))
+    mx = np.max(np.abs(change), axis=0)
+    names = _channel_names(sk, lay.rot)
+    points = point_names(sk)
+    disp = result.displacement
+    seconds = m * h
+
+    def summary(a, w):
+        return {"pose_gap_max_deg": _num(np.rad2deg(a.pose_gap.max())),
+                "velocity_gap_deg_s": _num(np.rad2deg(a.velocity_gap)),
+                "seam_jerk_deg": _num(np.rad2deg(a.seam_jerk)),
+                "median_jerk_deg": _num(np.rad2deg(a.median_jerk)),
+                "jerk_ratio": _num(a.jerk_ratio),
+                "world_gap_max": _num(w.gap.max()),
+                "world_step_ratio": _num(w.step_ratio)}
+
+    return {
+        "source": motion.source,
+        "frames": motion.n_frames,
+        "fps": _num(motion.fps),
+        "window": {"start": win.start, "end": win.end, "frames": m,
+                   "seconds": _num(seconds), "chosen": win.chosen,
+                   "cycles": win.cycles,
+                   "period_s": None if win.period is None else _num(win.period * h),
+                   "seam_cost": _num(win.cost)},
+        "method": {"projection_iterations": int(info["iterations"]),
+                   "closure_residual": _num(info["residual"], 3),
+                   "seam_ramp_frames": int(ramp), "in_place": bool(in_place)},
+        "before": summary(a_before, w_before),
+        "after": summary(a_after, w_after),
+        "change": {"rms_deg": _num(np.sqrt(np.mean(change ** 2))),
+                   "rms_max_deg": _num(rms.max()), "max_deg": _num(mx.max()),
+                   "worst_rms_channel": names[int(np.argmax(rms))],
+                   "worst_max_channel": names[int(np.argmax(mx))]},
+        "root": {"displacement": [_num(disp[0]), _num(disp[1])],
+                 "distance": _num(np.linalg.norm(disp)),
+                 "speed_per_s": _num(np.linalg.norm(disp) / seconds),
+                 "turn_deg": _num(np.rad2deg(split.turn)),
+                 "measured_turn_deg": _num(np.rad2deg(split.measured_turn)),
+                 "written_with_drift": not in_place},
+        "channels": {n: {"pose_gap_deg": [_num(np.rad2deg(a_before.pose_gap[i])),
+                                          _num(np.rad2deg(a_after.pose_gap[i]))],
+                         "rms_change_deg": _num(rms[i]), "max_change_deg": _num(mx[i])}
+                     for i, n in enumerate(names)},
+        "joints": {p: {"world_gap": [_num(w_before.gap[i]), _num(w_after.gap[i])],
+                       "seam_step": [_num(w_before.step[i]), _num(w_after.step[i])],
+                       "median_step": _num(w_after.median_step[i])}
+                   for i, p in enumerate(points)},
+    }

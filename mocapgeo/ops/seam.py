@@ -1,0 +1,80 @@
+"""Seam metrics of a loop: how a clip of M frames joins itself when played over and over.
+
+A loop is given as its M frames plus ``end``, the value the clip would reach at time T (for
+an original window: the captured frame M; for a closed curve: the end of its closing segment,
+which equals frame 0 once closed).  With h the frame time:
+
+- pose gap (paper eq. 10): |end - c_0| per channel;
+- velocity gap (eq. 11): |c'(T) - c'(0)| = |(end - c_{M-1}) - (c_1 - c_0)| / h (norm);
+- seam jerk: the frame-to-frame velocity change where the played loop wraps,
+  |c_1 - 2 c_0 + c_{M-1}|, against the median of |c_{k+1} - 2 c_k + c_{k-1}| inside the clip;
+- world gap (eq. 12): |W(end) - W(c_0)| per joint, and the world step where the loop wraps,
+  |W(c_0) - W(c_{M-1})|, against the median frame-to-frame movement of each joint.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class AngleSeam:
+    """Angle-space seam of a loop (radians; rad/s for the velocity gap).
+
+    pose_gap: (n,) |end - c_0| per channel; velocity_gap: |c'(T) - c'(0)|;
+    seam_jerk, median_jerk: velocity change (rad per frame) at the wrap and its interior
+    median; jerk_ratio = seam_jerk / median_jerk.
+    """
+
+    pose_gap: np.ndarray
+    velocity_gap: float
+    seam_jerk: float
+    median_jerk: float
+
+    @property
+    def jerk_ratio(self) -> float:
+        return self.seam_jerk / self.median_jerk if self.median_jerk > 0 else float("inf")
+
+
+@dataclass(frozen=True, eq=False)
+class WorldSeam:
+    """World-space seam of a loop (file length units).
+
+    gap: (P,) |W(end) - W(c_0)| per point (eq. 12); step: (P,) |W(c_0) - W(c_{M-1})| where the
+    loop wraps; median_step: (P,) each point's median frame-to-frame movement inside the clip.
+    """
+
+    gap: np.ndarray
+    step: np.ndarray
+    median_step: np.ndarray
+
+    @property
+    def step_ratio(self) -> float:
+        """Mean seam step over the mean of the points' median steps (1 = a typical frame)."""
+        med = float(np.mean(self.median_step))
+        return float(np.mean(self.step)) / med if med > 0 else float("inf")
+
+
+def angle_seam(curve: np.ndarray, end: np.ndarray, frame_time: float) -> AngleSeam:
+    """Seam of the loop ``curve`` (M, n) whose closing segment ends at ``end`` (n,)."""
+    c = np.asarray(curve, dtype=np.float64)
+    e = np.asarray(end, dtype=np.float64)
+    if len(c) < 3:
+        raise ValueError(f"a loop needs at least 3 frames, got {len(c)}")
+    pose_gap = np.abs(e - c[0])
+    vgap = float(np.linalg.norm((e - c[-1]) - (c[1] - c[0]))) / frame_time
+    seam = float(np.linalg.norm(c[1] - 2 * c[0] + c[-1]))
+    inner = np.linalg.norm(c[2:] - 2 * c[1:-1] + c[:-2], axis=1)
+    return AngleSeam(pose_gap, vgap, seam, float(np.median(inner)))
+
+
+def world_seam(points: np.ndarray, end: np.ndarray) -> WorldSeam:
+    """Seam of the loop's world positions ``points`` (M, P, 3); ``end`` (P, 3) at time T."""
+    w = np.asarray(points, dtype=np.float64)
+    e = np.asarray(end, dtype=np.float64)
+    gap = np.linalg.norm(e - w[0], axis=-1)
+    step = np.linalg.norm(w[0] - w[-1], axis=-1)
+    med = np.median(np.linalg.norm(np.diff(w, axis=0), axis=-1), axis=0)
+    return WorldSeam(gap, step, med)

@@ -1,0 +1,1 @@
+"""Figures (matplotlib, imported lazily; extra ``plot``): stick-figure strips and seam plots."""
