@@ -1,0 +1,681 @@
+"""Blending two motions along a geodesic of animation curves (paper Sec. 4.2, MATH.md s.7).
+
+Pipeline (:func:`blend`):
+
+1. **Clips.**  Each input becomes a :class:`Clip`: the frames used (the whole take for
+   ``open``; for ``closed`` and ``shape`` a C1 loop of whole gait cycles made by loopify, the
+   cycle counts of A and B matched by :func:`matched_cycles`), its animation curve and its
+   root track (:mod:`mocapgeo.ops.rootblend`).
+   Curve = joint rotations (radians, unwrapped) + the root's tilt (its rotation without
+   heading) + root height / (skeleton height x ``HEIGHT_PER_RADIAN``): root height is blended
+   like an angle.  B's angle columns are moved by whole turns to lie within half a turn of A's.
+2. **Curves.**  Time is rescaled to [0, 1] (MATH.md s.2): both curves are resampled to the same
+   M segments (default: A's own, so s = 0 gives A back exactly), SRV-mapped and normalized.
+3. **Geodesic.**  ``open``: slerp on C^o.  ``closed``: both SRVs projected onto C^c, then the
+   path-straightening geodesic.  ``shape``: B aligned to A over start point and warp
+   (``reparam.align``), then the closed geodesic.  ``linear`` (the baseline): the curves
+   themselves are mixed, (1 - s) c_A + s c_B, at equal normalized time.
+4. **Back to a motion.**  The blend point is inverted with the interpolated length and start
+   point (B's start taken at its aligned start point), resampled to the blend's duration
+   (A's and B's interpolated) at the output frame time; the root path is rebuilt from the
+   blended local path and heading (B's read at its aligned times) and fitted to the feet
+   (:func:`rootblend.fit_to_feet`); position channels of other joints are mixed linearly at
+   the aligned times.
+
+A closed or shape blend is a loop: its frames are one cycle and frame F would repeat frame 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mocapgeo.errors import MocapError
+from mocapgeo.manifold import curves
+from mocapgeo.ops import rootblend
+from mocapgeo.ops.blendquality import body_height
+from mocapgeo.skeleton.model import Motion, Skeleton
+
+SPACES = ("open", "closed", "shape")
+#: root height enters the curve as height / (skeleton height * this) radians
+HEIGHT_PER_RADIAN = 1.0
+#: path segments of the closed geodesic when the asked s values need no finer grid
+DEFAULT_PATH_SEGMENTS = 16
+#: finest path grid chosen so that every asked s falls on a path point
+MAX_PATH_SEGMENTS = 64
+#: resampling of curves between grids ('cubic' spline; periodic for loops)
+RESAMPLE_KIND = "cubic"
+#: gait cycles per loop clip for closed and shape blends, unless matched
+CYCLES = 1
+#: (cycles of A, cycles of B) tried when matching cycle counts
+CYCLE_PAIRS = ((1, 1), (1, 2), (2, 1))
+#: grid of the motion-space distance that decides the cycle counts
+MATCH_SAMPLES = 100
+#: standard deviation (periods) of the Gaussian that smooths B's alignment warp
+WARP_SMOOTHING = 0.03
+#: the foot fit fades out over this much of s next to s = 0 and s = 1
+FIT_RAMP = 0.1
+#: fewest frames of a clip
+MIN_FRAMES = 4
+
+
+@dataclass(frozen=True, eq=False)
+class Clip:
+    """One input, ready to blend.
+
+    motion: the source take; start, stop: frames [start, stop) used; closed: a loop window;
+    curve: (F, n) curve points (radians; see module docstring); root: the root track
+    (F + 1 samples when closed) or None when the root has no 3 + 3 channels to split;
+    extra: (F, k) values of the ``extra_columns``, mixed linearly (file units).
+    """
+
+    motion: Motion
+    start: int
+    stop: int
+    closed: bool
+    curve: np.ndarray
+    root: rootblend.RootTrack | None
+    extra: np.ndarray
+
+    @property
+    def n_frames(self) -> int:
+        return self.stop - self.start
+
+    @property
+    def duration(self) -> float:
+        """Seconds the clip spans: F frame steps for a loop, F - 1 for an open clip."""
+        steps = self.n_frames if self.closed else self.n_frames - 1
+        return steps * self.motion.frame_time
+
+
+@dataclass(frozen=True, eq=False)
+class Layout:
+    """Which frame columns go where: ``angle_columns`` (rotations in the curve, radians),
+    ``extra_columns`` (mixed linearly), ``rooted`` (root split into heading/tilt/path)."""
+
+    angle_columns: np.ndarray
+    extra_columns: np.ndarray
+    rooted: bool
+
+
+@dataclass(frozen=True, eq=False)
+class BlendResult:
+    """Blended motions (one per s) and a JSON-ready report (alignment, geodesic, per blend)."""
+
+    motions: list[Motion]
+    report: dict = field(default_factory=dict)
+
+
+# -- clips -----------------------------------------------------------------------------------
+
+def layout(skeleton: Skeleton, rooted: bool) -> Layout:
+    """Column roles for a skeleton; ``rooted``: the root has 3 rotation + 3 position channels."""
+    if rooted:
+        angles = skeleton.columns("joint_rotation")
+        extra = skeleton.columns("joint_translation")
+    else:
+        angles = skeleton.rotation_columns()
+        extra = skeleton.columns("root_translation", "joint_translation")
+    return Layout(angles, extra, rooted)
+
+
+def make_clip(motion: Motion, start: int = 0, stop: int | None = None, closed: bool = False
+              ) -> Clip:
+    """The :class:`Clip` of frames [start, stop) of ``motion`` (a loop window if ``closed``)."""
+    stop = motion.n_frames if stop is None else int(stop)
+    start = int(start)
+    if not (0 <= start < stop <= motion.n_frames) or stop - start < MIN_FRAMES:
+        raise MocapError(f"frames {start}..{stop} are not a usable part of a take of "
+                         f"{motion.n_frames} frames", motion.source or None)
+    rooted = rootblend.has_root_motion(motion)
+    lay = layout(motion.skeleton, rooted)
+    frames = np.arange(start, stop)
+    angles = motion.angles(lay.angle_columns)[frames] if len(lay.angle_columns) else \
+        np.zeros((len(frames), 0))
+    parts = [angles]
+    track = None
+    if rooted:
+        if closed and stop < motion.n_frames:
+            track = rootblend.split_root(motion, np.arange(start, stop + 1), closed=True)
+        else:
+            track = rootblend.split_root(motion, frames, closed=False)
+            if closed:
+                track = _extend_cycle(track)
+        scale = body_height(motion.skeleton) * HEIGHT_PER_RADIAN
+        parts += [track.tilt[:len(frames)], track.height[:len(frames), None] / scale]
+    curve = np.hstack(parts)
+    extra = motion.frames[np.ix_(frames, lay.extra_columns)]
+    return Clip(motion, start, stop, closed, curve, track, extra)
+
+
+@dataclass(frozen=True, eq=False)
+class Cycle:
+    """A take cut to whole gait cycles and made a C1 loop: ``loop`` (M + 1 frames: the M of
+    the loop and, when the root travels, the next cycle's first pose, turned and moved by the
+    per-cycle drift), the ``window`` of the take it came from, loopify's ``report`` and the
+    gait ``cycles`` asked for (None for a window given by hand)."""
+
+    loop: Motion
+    window: object
+    report: dict
+    cycles: int | None = None
+
+
+def find_cycle(motion: Motion, start: int | None = None, end: int | None = None,
+               cycles: int | None = CYCLES) -> Cycle | None:
+    """The take as a loop of ``cycles`` gait cycles (loop helper's window search and loopify).
+
+    Returns None when no gait cycle is found (the take is not cyclic) and no window is given.
+    """
+    from mocapgeo.ops import loop
+
+    try:
+        res = loop.loopify(motion, start=start, end=end,
+                           cycles=None if (start is not None and end is not None) else cycles)
+    except MocapError:
+        if start is not None and end is not None:
+            raise
+        return None
+    frames = res.motion.frames
+    if rootblend.has_root_motion(res.motion):
+        turn = float(res.split.turn)
+        disp = np.asarray(res.displacement, dtype=np.float64)
+        frames = np.vstack([frames, rootblend.next_cycle_frame(res.motion, turn, disp)])
+    loop_motion = res.motion.with_frames(frames, source=motion.source)
+    return Cycle(loop_motion, res.window, res.report,
+                 cycles if (start is None or end is None) else None)
+
+
+def is_cyclic(motion: Motion) -> bool:
+    """True if the window search finds a gait period in the take (the default-space rule)."""
+    from mocapgeo.ops.window import find_window
+
+    try:
+        return find_window(motion).period is not None
+    except MocapError:
+        return False
+
+
+def _extend_cycle(track: rootblend.RootTrack) -> rootblend.RootTrack:
+    """A loop window at the end of a take: add the sample after its last frame (the root
+    keeps its last step; height and tilt wrap to the first sample)."""
+    def ext(a, wrap):
+        nxt = a[:1] if wrap else 2 * a[-1:] - a[-2:-1]
+        return np.concatenate([a, nxt])
+    return rootblend.RootTrack(psi=ext(track.psi, False), path=ext(track.path, False),
+                               start=track.start, height=ext(track.height, True),
+                               tilt=ext(track.tilt, True), closed=True)
+
+
+def check_layouts(a: Motion, b: Motion) -> None:
+    """MocapError unless both skeletons have the same joints and channels."""
+    ska, skb = a.skeleton, b.skeleton
+    if ska.same_layout(skb):
+        return
+    where = b.source or None
+    if ska.names != skb.names:
+        diff = sorted(set(ska.names) ^ set(skb.names))
+        what = (f"joints differ ({', '.join(diff[:5])}{'...' if len(diff) > 5 else ''})"
+                if diff else "joints are in another order")
+    else:
+        bad = next(i for i, (ja, jb) in enumerate(zip(ska.joints, skb.joints))
+                   if ja.parent != jb.parent or ja.euler != jb.euler
+                   or [ska.channels[c] for c in ja.channels]
+                   != [skb.channels[c] for c in jb.channels])
+        what = f"joint {ska.joints[bad].name!r} has other channels or rotation order"
+    raise MocapError(f"cannot blend with {a.source or 'A'}: {what}; both motions need the same"
+                     f" joints and channels", where)
+
+
+# -- geometry --------------------------------------------------------------------------------
+
+def path_segments(s_values) -> int:
+    """Path segments K of the closed geodesic: s * K whole for every s if K <= MAX allows."""
+    k = DEFAULT_PATH_SEGMENTS
+    while k <= MAX_PATH_SEGMENTS:
+        if all(abs(s * k - round(s * k)) < 1e-9 for s in s_values):
+            return k
+        k += DEFAULT_PATH_SEGMENTS // 2
+    return DEFAULT_PATH_SEGMENTS
+
+
+def point_on_path(path: np.ndarray, s: float, closed: bool) -> np.ndarray:
+    """Geodesic point at s from path points alpha(j/K): exact on the grid, else the slerp of
+    the neighbours (projected onto C^c when closed); outside [0, 1] it extrapolates the end
+    segment."""
+    from mocapgeo.manifold import closed as cc
+    from mocapgeo.manifold import sphere
+
+    k = len(path) - 1
+    x = s * k
+    j = round(x)
+    if abs(x - j) < 1e-9 and 0 <= j <= k:
+        return path[j].copy()
+    j = min(max(math.floor(x), 0), k - 1)
+    q = sphere.slerp(path[j], path[j + 1], x - j)
+    return cc.project(q) if closed else q
+
+
+def match_turns(c: np.ndarray, ref: np.ndarray, n_angles: int) -> np.ndarray:
+    """c with its first ``n_angles`` columns moved by whole turns toward ref's means."""
+    out = np.array(c)
+    turns = np.round((ref[:, :n_angles].mean(0) - c[:, :n_angles].mean(0)) / (2 * np.pi))
+    out[:, :n_angles] += 2 * np.pi * turns
+    return out
+
+
+def resample_clip(clip: Clip, m: int) -> np.ndarray:
+    """The clip's curve on m segments ((m+1, n) open, (m, n) closed); exact if already so."""
+    native = clip.n_frames if clip.closed else clip.n_frames - 1
+    if native == m:
+        return np.array(clip.curve)
+    return curves.resample(clip.curve, m, clip.closed, RESAMPLE_KIND)
+
+
+@dataclass(frozen=True, eq=False)
+class Geometry:
+    """The two curves on a common grid and the path between them.
+
+    ca, cb: curves (N, n) on m segments (cb as used: turned, and aligned in shape space);
+    srv_a, srv_b: SRVCurve of each (unit q, length, start); closed: loop blends;
+    shift, phi: B's aligned clip time gamma(t) = shift + phi(t) (phi (m+1,)); path: (K+1, m, n)
+    geodesic points or None (open slerp / linear); length: geodesic length (radians);
+    info: convergence details.
+    """
+
+    ca: np.ndarray
+    cb: np.ndarray
+    srv_a: curves.SRVCurve
+    srv_b: curves.SRVCurve
+    closed: bool
+    shift: float
+    phi: np.ndarray
+    path: np.ndarray | None
+    length: float
+    info: dict
+
+    def blend_time_inverse(self, tau: np.ndarray, s: float) -> np.ndarray:
+        """A's clip times u at which the blend at s plays its normalized times tau.
+
+        The blend keeps A's parametrization; its clock runs at (1 - s) t + s phi(t), the mix
+        of A's timing and B's (a registration curve), so s = 1 plays B at its own pace.
+        """
+        if s == 0.0 or self.identity_warp:
+            return np.asarray(tau, dtype=np.float64)
+        grid = np.linspace(0.0, 1.0, len(self.phi))
+        clock = (1.0 - s) * grid + s * self.phi
+        return np.interp(tau, clock, grid)
+
+    @property
+    def identity_warp(self) -> bool:
+        return bool(np.array_equal(self.phi, np.linspace(0.0, 1.0, len(self.phi))))
+
+    def b_time(self, u: np.ndarray) -> np.ndarray:
+        """B's clip time at A's clip times u (lifted to R for loops)."""
+        grid = np.linspace(0.0, 1.0, len(self.phi))
+        return self.shift + np.interp(u, grid, self.phi)
+
+
+def geometry(a: Clip, b: Clip, space: str, m: int, s_values, linear: bool | str = False
+             ) -> Geometry:
+    """Curves of clips a and b on m segments, aligned and joined as ``space`` asks.
+
+    linear: False (geodesic), True (plain linear mix, no alignment) or 'aligned' (linear mix
+    of A and B read at its shape-space aligned times, with the same clock as a geodesic
+    blend: a registration-curve blend, for comparison)."""
+    from mocapgeo.manifold import closed as cc
+    from mocapgeo.manifold import geodesic, reparam, sphere
+
+    if space not in SPACES:
+        raise ValueError(f"space must be one of {SPACES}, not {space!r}")
+    closed = space != "open"
+    ca = resample_clip(a, m)
+    n_angles = ca.shape[1] - (1 if a.root is not None else 0)   # all but the height column
+    cb = match_turns(resample_clip(b, m), ca, n_angles)
+    sa = clip_srv(ca, closed, a)
+    sb = clip_srv(cb, closed, b)
+    phi = reparam.identity(m)
+    shift = 0.0
+    info: dict = {"space": space, "samples": m}
+    if linear and not (linear == "aligned" and space == "shape"):
+        info["method"] = "linear"
+        return Geometry(ca, cb, sa, sb, closed, shift, phi, None, _rms(ca, cb), info)
+    qa, qb = sa.q, sb.q
+    if closed:
+        qa, pa = cc.project(qa, info=True)
+        qb, pb = cc.project(qb, info=True)
+        info["projection_residual"] = max(pa["residual"], pb["residual"])
+    if space == "shape":
+        al = reparam.align(qa, qb, closed=True)
+        phi, shift = smooth_warp(np.asarray(al.phi), float(al.shift), WARP_SMOOTHING)
+        if shift > 0.5:
+            shift -= 1.0          # the nearer of the two lifts keeps B's root times small
+        q_al = cc.project(reparam.warp(qb, phi, closed=True, shift=shift))
+        info["alignment"] = {"shift": shift, "distance_before": float(sphere.distance(qa, qb)),
+                             "distance_dp": float(al.distance),
+                             "distance_after": float(sphere.distance(qa, q_al))}
+        qb = q_al
+        if linear:
+            info["method"] = "linear-aligned"
+            cb = curves.evaluate(cb, shift + phi[:-1], True, RESAMPLE_KIND)
+            return Geometry(ca, cb, sa, sb, closed, shift, phi, None, _rms(ca, cb), info)
+        # B's curve started at its aligned start point (its start c_0 for the inverse)
+        cb = curves.evaluate(cb, shift + curves.sample_times(m, True), True, RESAMPLE_KIND)
+    sb = curves.SRVCurve(qb, sb.length, cb[0], closed)
+    sa = sa.with_q(qa)
+    if not closed:
+        info["method"] = "slerp"
+        return Geometry(ca, cb, sa, sb, closed, shift, phi, None,
+                        float(sphere.distance(qa, qb)), info)
+    k = path_segments(s_values)
+    geo = geodesic.path_straighten(qa, qb, closed=True, k=k)
+    info["method"] = "path-straightening"
+    info["path"] = {"segments": k, "iterations": geo.iterations, "converged": geo.converged,
+                    "energy_first": float(geo.energies[0]), "energy_last": float(geo.energies[-1]),
+                    "gradient": geo.gradient}
+    return Geometry(ca, cb, sa, sb, closed, shift, phi, geo.path, float(geo.length), info)
+
+
+def _rms(ca: np.ndarray, cb: np.ndarray) -> float:
+    """RMS pose distance of two curves on one grid (radians): the linear blend's 'length'."""
+    return float(np.sqrt(np.mean(np.sum((ca - cb) ** 2, axis=1))))
+
+
+def smooth_warp(phi: np.ndarray, shift: float, width: float) -> tuple[np.ndarray, float]:
+    """A circle warp t -> shift + phi(t) low-passed: (phi (K+1,), shift).
+
+    The DP warp is piecewise linear with many kinks; each kink is a jump in playback speed,
+    which shows as jerk.  phi(t) - t is periodic: it is convolved with a periodic Gaussian of
+    standard deviation ``width`` periods (a monotone map stays monotone under a positive
+    kernel), and its new value at 0 moves into the shift so that phi(0) = 0, phi(1) = 1.
+    """
+    from scipy.ndimage import gaussian_filter1d
+
+    k = len(phi) - 1
+    if width <= 0 or k < 4:
+        return phi, shift
+    delta = phi[:-1] - np.arange(k) / k
+    smooth = gaussian_filter1d(delta, width * k, mode="wrap")
+    d0 = smooth[0]
+    out = np.append(np.arange(k) / k + smooth - d0, 1.0)
+    out[0] = 0.0
+    out = np.maximum.accumulate(np.clip(out, 0.0, 1.0))
+    return out, (shift + d0) % 1.0
+
+
+def clip_srv(c: np.ndarray, closed: bool, clip: Clip) -> curves.SRVCurve:
+    """SRVCurve of a clip's curve c; a curve that does not move is a MocapError of the clip."""
+    try:
+        return curves.to_srv(c, closed)
+    except ValueError as e:
+        raise MocapError(f"cannot blend: {e}", clip.motion.source or None) from None
+
+
+# -- back to a motion -------------------------------------------------------------------------
+
+def blend_curve(g: Geometry, s: float, linear: bool | str = False) -> np.ndarray:
+    """The blended curve at s on the common grid ((m+1, n) open, (m, n) closed)."""
+    from mocapgeo.manifold import sphere
+
+    if linear:
+        return (1.0 - s) * g.ca + s * g.cb
+    if g.path is None:
+        q = sphere.slerp(g.srv_a.q, g.srv_b.q, s)
+    else:
+        q = point_on_path(g.path, s, g.closed)
+    length = (1.0 - s) * g.srv_a.length + s * g.srv_b.length
+    start = (1.0 - s) * g.srv_a.start + s * g.srv_b.start
+    return curves.SRVCurve(q, max(length, 0.0), start, g.closed).curve()
+
+
+def output_frames(duration: float, frame_time: float, closed: bool) -> int:
+    """Frames of a blend lasting ``duration`` seconds: steps + 1 open, steps for a loop."""
+    steps = max(round(duration / frame_time), 1 if not closed else 2)
+    return steps if closed else steps + 1
+
+
+def to_motion(curve_m: np.ndarray, g: Geometry, a: Clip, b: Clip, weights, frame_time: float,
+              skeleton: Skeleton, n_frames: int, source: str) -> tuple[Motion, dict]:
+    """Motion of a blended curve at the blend's clock (see :meth:`Geometry.blend_time_inverse`).
+    Returns (motion, root report)."""
+    tau = curves.sample_times(n_frames, g.closed) if n_frames > 1 else np.zeros(1)
+    u = g.blend_time_inverse(tau, weights[1])
+    return assemble(curve_m, u, [a, b], weights, [lambda x: x, g.b_time], frame_time,
+                    skeleton, source)
+
+
+def assemble(curve_m: np.ndarray, u: np.ndarray, clips: list[Clip], weights,
+             clip_times, frame_time: float, skeleton: Skeleton, source: str
+             ) -> tuple[Motion, dict]:
+    """A motion from a mixed curve and its inputs' root and extra channels.
+
+    curve_m: the curve on the common grid ((m+1, n) open, (m, n) closed); u: (F,) its
+    parameter at each output frame; clips: the inputs (same layout, first = reference);
+    weights: (N,) summing to 1; clip_times: per input, a function of u giving that input's
+    clip time (its alignment).  Returns (motion, root report: per-cycle drift for loops).
+    """
+    ref = clips[0]
+    closed = ref.closed
+    n_frames = len(u)
+    m = len(curve_m) if closed else len(curve_m) - 1
+    grid = curves.sample_times(m if closed else m + 1, closed)
+    if n_frames == len(grid) and np.array_equal(u, grid):
+        values = np.array(curve_m)
+    else:
+        values = curves.evaluate(curve_m, u, closed, RESAMPLE_KIND)
+    lay = layout(ref.motion.skeleton, ref.root is not None)
+    frames = np.zeros((n_frames, skeleton.n_channels))
+    n_ang = len(lay.angle_columns)
+    ang = values[:, :n_ang]
+    frames[:, lay.angle_columns] = np.rad2deg(ang) if skeleton.angle_unit == "deg" else ang
+    w = np.asarray(weights, dtype=np.float64)
+    if len(lay.extra_columns):
+        frames[:, lay.extra_columns] = sum(
+            wi * curves.evaluate(c.extra, t(u), closed, "linear")
+            for wi, c, t in zip(w, clips, clip_times))
+    report: dict = {}
+    if lay.rooted:
+        tilt = values[:, n_ang:n_ang + 3]
+        height = values[:, n_ang + 3] * body_height(ref.motion.skeleton) * HEIGHT_PER_RADIAN
+        ue = np.append(u, 1.0) if closed else u   # one period on, for the cycle's drift
+        psi, planar = rootblend.blend_root([c.root for c in clips], w,
+                                           [t(ue) for t in clip_times])
+        rot_cols, pos_cols = rootblend.root_columns(ref.motion)
+        mo = Motion(skeleton, frames, frame_time)
+        angles, pos = rootblend.root_values(mo, psi[:n_frames], tilt, planar[:n_frames], height)
+        frames[:, rot_cols] = angles
+        frames[:, pos_cols] = pos
+        if closed:
+            report = cycle_report(planar[-1] - planar[0], psi[0], psi[-1] - psi[0])
+    return Motion(skeleton, frames, frame_time, source=source), report
+
+
+def cycle_report(d: np.ndarray, psi0: float, turn: float) -> dict:
+    """JSON-ready per-cycle root drift of a loop: world travel d (x, z), the same in the
+    frame of the start heading psi0 (radians), and the turn (radians)."""
+    local = rootblend.yaw2(-psi0) @ d
+    return {"cycle_displacement": float(np.hypot(*d)),
+            "cycle_displacement_xz": [float(d[0]), float(d[1])],
+            "cycle_displacement_local_xz": [float(local[0]), float(local[1])],
+            "start_heading_deg": float(np.rad2deg(psi0)),
+            "cycle_heading_change_deg": float(np.rad2deg(turn))}
+
+
+# -- the operation ----------------------------------------------------------------------------
+
+def prepare(a: Motion, b: Motion, space: str, windows=None, cycles=None
+            ) -> tuple[Clip, Clip, dict]:
+    """The two clips a blend works on, and a report of how they were cut.
+
+    open: the whole takes, or frames [start, stop) of ``windows`` ((start, stop) or None per
+    input).  closed / shape: each take cut to whole gait cycles and made a C1 loop by loopify
+    (its window search, or the window given: stop = the frame the loop returns to).
+    cycles: (k_a, k_b) cycles per loop, or None to choose among ``CYCLE_PAIRS`` the pair whose
+    loops are nearest in motion space (:func:`matched_cycles`).
+    """
+    if space not in SPACES:
+        raise ValueError(f"space must be one of {SPACES}, not {space!r}")
+    check_layouts(a, b)
+    wins = windows or (None, None)
+    if space == "open":
+        clips = [make_clip(mo, *(win or (0, mo.n_frames))) for mo, win in zip((a, b), wins)]
+        _check_roots(clips, b)
+        return clips[0], clips[1], {}
+    if cycles is None and not any(wins):
+        cyc_a, cyc_b, tried = matched_cycles(a, b)
+    else:
+        ka, kb = cycles or (CYCLES, CYCLES)
+        cyc_a = find_cycle(a, *(wins[0] or (None, None)), cycles=ka)
+        cyc_b = find_cycle(b, *(wins[1] or (None, None)), cycles=kb)
+        tried = {}
+    clips, cut = [], {}
+    for key, mo, cyc in (("a", a, cyc_a), ("b", b, cyc_b)):
+        if cyc is None:
+            raise MocapError(f"no gait cycle found, so no loop to blend in {space!r} space "
+                             "(use --space open, or give the loop window)", mo.source or None)
+        clips.append(make_clip(cyc.loop, 0, cyc.window.n_frames, closed=True))
+        w = cyc.window
+        cut[key] = {"window": [int(w.start), int(w.end)], "cycles": cyc.cycles,
+                    "loop_seam": cyc.report.get("after"), "loop_change": cyc.report.get("change")}
+    if tried:
+        cut["cycle_pairs_tried"] = tried
+    _check_roots(clips, b)
+    return clips[0], clips[1], cut
+
+
+def _check_roots(clips: list[Clip], b: Motion) -> None:
+    if len({c.root is None for c in clips}) > 1:
+        raise MocapError("cannot blend: only one of the roots has 3 rotation and 3 position"
+                         " channels", b.source or None)
+
+
+def matched_cycles(a: Motion, b: Motion, pairs=CYCLE_PAIRS, cache: dict | None = None
+                   ) -> tuple[Cycle | None, Cycle | None, dict]:
+    """Loops of a and b with matching cycle counts: of the pairs (k_a, k_b) in
+    ``pairs`` that both takes hold, the one with the smallest shape-space distance between
+    the loops (on a coarse grid of ``MATCH_SAMPLES``).  cache: a dict kept between calls
+    (keys (motion id, cycles)) so that a take shared by several calls is looped once.
+
+    A detected period is sometimes two gait cycles (a veering walk) and sometimes one: one
+    cycle against two would have to be warped stride onto strides; the distance tells.
+    Returns (cycle of a, cycle of b, {"ka:kb": distance}); a cycle is None if not found.
+    """
+    from mocapgeo.manifold import closed as cc
+    from mocapgeo.manifold import reparam
+
+    cache = {} if cache is None else cache
+
+    def cyc(mo, k):
+        if (id(mo), k) not in cache:
+            cache[id(mo), k] = find_cycle(mo, cycles=k)
+        return cache[id(mo), k]
+
+    best, tried = None, {}
+    for ka, kb in pairs:
+        ca, cb = cyc(a, ka), cyc(b, kb)
+        if ca is None or cb is None:
+            continue
+        clip_a = make_clip(ca.loop, 0, ca.window.n_frames, closed=True)
+        clip_b = make_clip(cb.loop, 0, cb.window.n_frames, closed=True)
+        m = min(MATCH_SAMPLES, clip_a.n_frames)
+        qa = cc.project(clip_srv(resample_clip(clip_a, m), True, clip_a).q)
+        cbm = resample_clip(clip_b, m)
+        n_angles = cbm.shape[1] - (1 if clip_b.root is not None else 0)
+        qb = clip_srv(match_turns(cbm, resample_clip(clip_a, m), n_angles), True, clip_b).q
+        d = float(reparam.align(qa, cc.project(qb), closed=True).distance)
+        tried[f"{ka}:{kb}"] = d
+        if best is None or d < best[0]:
+            best = (d, ca, cb)
+    if best is None:
+        return cyc(a, CYCLES), cyc(b, CYCLES), tried
+    return best[1], best[2], tried
+
+
+def blend(a: Motion, b: Motion, s_values, space: str = "open", linear: bool | str = False,
+          samples: int | None = None, frame_time: float | None = None,
+          skeleton: Skeleton | None = None, windows=None, fit_feet: bool | None = None,
+          cycles=None) -> BlendResult:
+    """Blends of motions a and b at each s of ``s_values`` (s = 0: a, s = 1: b).
+
+    space: 'open', 'closed' or 'shape' (see the module docstring; clips by :func:`prepare`);
+    linear: the plain linear mix of the curves at equal normalized time (the baseline), on
+    the same clips; samples: segments M of the common grid (default: A's clip's own);
+    frame_time: seconds per output frame (default A's); skeleton: the skeleton written
+    (default A's; same layout); fit_feet: correct the root path of blends strictly between
+    the inputs so that feet on the ground do not slide (:func:`rootblend.fit_to_feet`);
+    default: yes for geodesic blends, no for the linear baseline (kept plain); cycles:
+    (k_a, k_b) gait cycles per loop (default: matched, see :func:`prepare`).
+    """
+    clip_a, clip_b, cut = prepare(a, b, space, windows, cycles)
+    res = blend_clips(clip_a, clip_b, s_values, space, linear, samples, frame_time, skeleton,
+                      fit_feet)
+    res.report["cut"] = cut
+    return res
+
+
+def fit_strength(s: float) -> float:
+    """How much of the foot fit a blend at s gets: 1 inside, fading linearly to 0 over
+    ``FIT_RAMP`` at both ends, so that s = 0 and 1 stay the inputs and s -> 0 is continuous."""
+    return float(np.clip(min(s, 1.0 - s) / FIT_RAMP, 0.0, 1.0))
+
+
+def blend_clips(clip_a: Clip, clip_b: Clip, s_values, space: str = "open",
+                linear: bool | str = False, samples: int | None = None,
+                frame_time: float | None = None, skeleton: Skeleton | None = None,
+                fit_feet: bool | None = None) -> BlendResult:
+    """:func:`blend` on prepared clips (see there)."""
+    if fit_feet is None:
+        fit_feet = not linear
+    a = clip_a.motion
+    out_skel = a.skeleton if skeleton is None else skeleton
+    if not a.skeleton.same_layout(out_skel):
+        raise MocapError("the skeleton to write has other joints or channels than the motions",
+                         getattr(out_skel, "meta", {}).get("path"))
+    closed = clip_a.closed
+    m = samples or (clip_a.n_frames if closed else clip_a.n_frames - 1)
+    if m < MIN_FRAMES:
+        raise MocapError(f"too few samples ({m}) for a blend; at least {MIN_FRAMES}")
+    s_list = [float(s) for s in s_values]
+    g = geometry(clip_a, clip_b, space, m, s_list, linear)
+    ft = a.frame_time if frame_time is None else float(frame_time)
+    motions, blends = [], []
+    for s in s_list:
+        c = blend_curve(g, s, linear)
+        duration = (1.0 - s) * clip_a.duration + s * clip_b.duration
+        n = output_frames(duration, ft, closed)
+        name = f"{_stem(a)}_{_stem(clip_b.motion)}_s{s:.2f}"
+        mo, root = to_motion(c, g, clip_a, clip_b, (1.0 - s, s), ft, out_skel, n, name)
+        strength = fit_strength(s) if fit_feet and clip_a.root is not None else 0.0
+        if strength > 0.0:
+            fitted = rootblend.fit_to_feet(mo, strength)
+            _, pos_cols = rootblend.root_columns(mo)
+            shift = (fitted.frames[-1, pos_cols] - mo.frames[-1, pos_cols])[[0, 2]]
+            if root:
+                # the fit's travel over the loop's frames, spread over its closing step too
+                d = np.asarray(root["cycle_displacement_xz"]) + shift * n / max(n - 1, 1)
+                root = cycle_report(d, np.deg2rad(root["start_heading_deg"]),
+                                    np.deg2rad(root["cycle_heading_change_deg"]))
+            root["root_fit_shift"] = float(np.hypot(*shift))
+            mo = fitted
+        motions.append(mo)
+        entry = {"s": s, "frames": n, "duration": n * ft if closed else (n - 1) * ft,
+                 "distance_from_a": s * g.length}
+        entry.update(root)
+        blends.append(entry)
+    report = {"a": _clip_report(clip_a), "b": _clip_report(clip_b), "linear": linear,
+              "geometry": g.info, "length": g.length, "frame_time": ft, "blends": blends}
+    return BlendResult(motions, report)
+
+
+def _stem(m: Motion) -> str:
+    import os
+
+    base = os.path.basename(m.source or "motion")
+    return base.rsplit(".", 1)[0] if "." in base else base
+
+
+def _clip_report(c: Clip) -> dict:
+    return {"source": c.motion.source, "start": c.start, "stop": c.stop, "frames": c.n_frames,
+            "closed": c.closed, "duration": c.duration}

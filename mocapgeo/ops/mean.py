@@ -1,0 +1,139 @@
+"""The weighted Karcher mean of several motions (the paper's "future work", Sec. 4.2).
+
+Each input becomes a clip as for a blend (:func:`mocapgeo.ops.blend.prepare` rules: whole
+takes for ``open``; for ``closed`` and ``shape`` a C1 loop of one cycle of the first take and
+of one or two cycles of each other take, whichever is nearer to the first), all on the first
+clip's grid.  The curve-level mean is the core's :func:`mocapgeo.manifold.mean.karcher_mean` (open,
+closed) or :func:`~mocapgeo.manifold.mean.aligned_mean` (shape: alternating alignment and
+averaging).  Back to a motion: the weighted mean length and start point invert the mean SRV;
+the duration is the weighted mean duration; in shape space each input is aligned to the mean
+(start point and warp, ``reparam.align``), its root path is read at its aligned times and the
+mean plays at the weighted mean of the inputs' clocks (as a blend does for two).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mocapgeo.errors import MocapError
+from mocapgeo.manifold import curves
+from mocapgeo.ops import blend as bl
+from mocapgeo.ops import rootblend
+from mocapgeo.skeleton.model import Motion
+
+#: (cycles of the first take, cycles of another) tried when matching cycle counts
+MEAN_CYCLE_PAIRS = ((1, 1), (1, 2))
+
+
+@dataclass(frozen=True, eq=False)
+class MeanResult:
+    """The mean motion and a JSON-ready report (convergence, distances, clips)."""
+
+    motion: Motion
+    report: dict = field(default_factory=dict)
+
+
+def _weights(weights, n: int) -> np.ndarray:
+    w = np.ones(n) if weights is None else np.asarray(weights, dtype=np.float64)
+    if w.shape != (n,):
+        raise MocapError(f"{len(w)} weights for {n} motions: give one weight per motion")
+    if not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+        raise MocapError("weights must be non-negative numbers, not all zero")
+    return w / w.sum()
+
+
+def clips_for(motions: list[Motion], space: str) -> tuple[list[bl.Clip], list[dict]]:
+    """One clip per motion (see the module docstring), and how each was cut."""
+    clips, cuts = [], []
+    cache: dict = {}
+    for i, mo in enumerate(motions):
+        bl.check_layouts(motions[0], mo)
+        if space == "open":
+            clips.append(bl.make_clip(mo))
+            cuts.append({})
+            continue
+        # one cycle of the first take; each other take as many cycles as match it best
+        cyc = (bl.find_cycle(mo) if i == 0 else
+               bl.matched_cycles(motions[0], mo, MEAN_CYCLE_PAIRS, cache)[1])
+        if cyc is None:
+            raise MocapError(f"no gait cycle found, so no loop to average in {space!r} space "
+                             "(use --space open)", mo.source or None)
+        clips.append(bl.make_clip(cyc.loop, 0, cyc.window.n_frames, closed=True))
+        cuts.append({"window": [int(cyc.window.start), int(cyc.window.end)],
+                     "cycles": cyc.cycles})
+    if len({c.root is None for c in clips}) > 1:
+        raise MocapError("cannot average: some roots lack 3 rotation and 3 position channels")
+    return clips, cuts
+
+
+def mean_motion(motions: list[Motion], weights=None, space: str = "open",
+                samples: int | None = None, frame_time: float | None = None,
+                fit_feet: bool = True) -> MeanResult:
+    """Weighted Karcher mean of ``motions`` in ``space`` ('open', 'closed', 'shape');
+    fit_feet: correct the root path so feet on the ground do not slide (as for blends)."""
+    from mocapgeo.manifold import closed as cc
+    from mocapgeo.manifold import mean as km
+    from mocapgeo.manifold import reparam
+
+    if space not in bl.SPACES:
+        raise ValueError(f"space must be one of {bl.SPACES}, not {space!r}")
+    if not motions:
+        raise MocapError("no motions to average")
+    w = _weights(weights, len(motions))
+    clips, cuts = clips_for(motions, space)
+    ref = clips[0]
+    closed = ref.closed
+    m = samples or (ref.n_frames if closed else ref.n_frames - 1)
+    c0 = bl.resample_clip(ref, m)
+    n_angles = c0.shape[1] - (1 if ref.root is not None else 0)
+    cs = [c0] + [bl.match_turns(bl.resample_clip(c, m), c0, n_angles) for c in clips[1:]]
+    srvs = [bl.clip_srv(c, closed, clip) for c, clip in zip(cs, clips)]
+    qs = np.stack([s.q for s in srvs])
+    if closed:
+        qs = cc.project(qs)
+    if space == "shape":
+        res = km.aligned_mean(qs, w, closed=True)
+    else:
+        res = km.karcher_mean(qs, w, closed=closed)
+    mu = res.mean
+    shifts = np.zeros(len(clips))
+    phis = [reparam.identity(m)] * len(clips)
+    if space == "shape":
+        for i, q in enumerate(qs):
+            al = reparam.align(mu, q, closed=True)
+            phi, sh = bl.smooth_warp(np.asarray(al.phi), float(al.shift), bl.WARP_SMOOTHING)
+            shifts[i] = sh - 1.0 if sh > 0.5 else sh
+            phis[i] = phi
+    grid = np.linspace(0.0, 1.0, m + 1)
+    starts = [curves.evaluate(c, [sh], closed, bl.RESAMPLE_KIND)[0] if closed else c[0]
+              for c, sh in zip(cs, shifts)]
+    length = float(sum(wi * s.length for wi, s in zip(w, srvs)))
+    start = sum(wi * st for wi, st in zip(w, starts))
+    curve = curves.SRVCurve(mu, length, start, closed).curve()
+    duration = float(sum(wi * c.duration for wi, c in zip(w, clips)))
+    ft = ref.motion.frame_time if frame_time is None else float(frame_time)
+    n = bl.output_frames(duration, ft, closed)
+    tau = curves.sample_times(n, closed) if n > 1 else np.zeros(1)
+    clock = sum(wi * phi for wi, phi in zip(w, phis))
+    u = tau if space != "shape" else np.interp(tau, clock, grid)
+    times = [_clip_time(phi, sh) for phi, sh in zip(phis, shifts)]
+    motion, root = bl.assemble(curve, u, clips, w, times, ft, ref.motion.skeleton, "mean")
+    if fit_feet and ref.root is not None:
+        # as for a blend: fade the fit out as the mean nears a single input
+        strength = float(np.clip((1.0 - w.max()) / bl.FIT_RAMP, 0.0, 1.0))
+        motion = rootblend.fit_to_feet(motion, strength)
+    dists = [float(d) for d in res.distances]
+    report = {"space": space, "samples": m, "inputs": [c.motion.source for c in clips],
+              "weights": [float(x) for x in w], "cuts": cuts,
+              "iterations": int(res.iterations), "converged": bool(res.converged),
+              "gradient": float(res.gradient), "costs": [float(c) for c in res.costs],
+              "distances": dists, "frames": n, "duration": duration}
+    report.update(root)
+    return MeanResult(motion, report)
+
+
+def _clip_time(phi: np.ndarray, shift: float):
+    grid = np.linspace(0.0, 1.0, len(phi))
+    return lambda u: shift + np.interp(u, grid, phi)

@@ -1,0 +1,262 @@
+"""Root motion for blends and means: split the root into heading, tilt, height and a planar
+path in the body's own frame, blend those on a common (aligned) time axis, integrate back.
+
+World up is +y (ASF and BVH).  The root's local rotation R (F frames) is split as
+R = Yaw(psi) * Tilt, where ``psi`` is the twist of R about the world y axis (unwrapped) and
+``Tilt`` holds no rotation about y; the tilt is written in the root's own Euler sequence, so it
+can join the joint angles in the animation curve.  The horizontal root path is kept as its
+cumulative *local* displacement P(u) = sum of Yaw(-psi_mid)^-1-rotated steps, which is
+invariant to where and in which direction a take was captured.  Blending P and psi of several
+inputs at aligned times and integrating again gives a root path that moves at the blended
+speed and turns at the blended rate ("root motion that fits the legs").
+
+For a cycle (closed clip) the track holds one extra sample: frame F, the pose that follows the
+last one; the local steps are periodic, so P and psi extend beyond one period by adding the
+per-cycle displacement and heading change (:meth:`RootTrack.at`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from mocapgeo.skeleton.kinematics import local_rotations
+from mocapgeo.skeleton.model import Motion
+
+#: world up axis index (y) and the horizontal axes (x, z) of ASF and BVH
+UP = 1
+PLANE = (0, 2)
+#: the foot fit weighs each foot point by its contact weight to this power
+CONTACT_FOCUS = 8
+#: standard deviation (seconds) of the Gaussian that smooths the foot-fit correction
+FIT_SMOOTHING_S = 0.05
+
+
+@dataclass(frozen=True)
+class RootTrack:
+    """The root of one clip as blendable signals, sampled at u_k = k / (len - 1) on [0, 1].
+
+    psi: (S,) heading, radians, unwrapped; path: (S, 2) cumulative local displacement (x, z)
+    in length units, path[0] = 0; start: (2,) world (x, z) of sample 0; height: (S,) root y;
+    tilt: (S, 3) root rotation without heading, radians, in the root's Euler sequence.
+    closed: the samples span one cycle (sample S-1 is the pose after the clip's last frame).
+    """
+
+    psi: np.ndarray
+    path: np.ndarray
+    start: np.ndarray
+    height: np.ndarray
+    tilt: np.ndarray
+    closed: bool
+
+    @property
+    def n_samples(self) -> int:
+        return len(self.psi)
+
+    def at(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(psi (k,), path (k, 2)) at clip times ``u`` (k,).
+
+        Closed clips extend periodically (plus the per-cycle drift) to any real u; open clips
+        clamp u to [0, 1].
+        """
+        cycles, frac = self._split(np.asarray(u, dtype=np.float64))
+        grid = np.linspace(0.0, 1.0, self.n_samples)
+        psi = np.interp(frac, grid, self.psi) + cycles * (self.psi[-1] - self.psi[0])
+        path = np.stack([np.interp(frac, grid, self.path[:, i]) for i in range(2)], axis=1)
+        return psi, path + cycles[:, None] * (self.path[-1] - self.path[0])
+
+    def position(self, u: float) -> np.ndarray:
+        """(2,) world (x, z) of the root at clip time ``u`` (continued cycle by cycle)."""
+        cycles, frac = self._split(np.array([u], dtype=np.float64))
+        k = int(cycles[0])
+        world = integrate_path(self.start, self.psi, self.path)
+        grid = np.linspace(0.0, 1.0, self.n_samples)
+        rel = np.array([np.interp(frac[0], grid, world[:, i]) for i in range(2)]) - world[0]
+        dpsi = self.psi[-1] - self.psi[0]
+        step = world[-1] - world[0]
+        origin = world[0].copy()
+        for c in range(min(k, 0), max(k, 0)):
+            # cycle c is cycle 0 turned by c * dpsi; whole cycles between 0 and k
+            origin += np.sign(k) * (yaw2(c * dpsi) @ step)
+        return origin + yaw2(k * dpsi) @ rel
+
+    def _split(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if self.closed:
+            cycles = np.floor(u)
+            return cycles, u - cycles
+        return np.zeros_like(u), np.clip(u, 0.0, 1.0)
+
+
+def yaw2(psi) -> np.ndarray:
+    """(..., 2, 2) action of the world rotation about +y by ``psi`` on (x, z) vectors."""
+    c, s = np.cos(psi), np.sin(psi)
+    return np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], -2)
+
+
+def has_root_motion(motion: Motion) -> bool:
+    """True if the root has 3 rotation and 3 position channels (then it can be split)."""
+    sk = motion.skeleton
+    root = sk.joints[0]
+    kinds = [sk.channels[c].kind for c in root.channels]
+    return kinds.count("rotation") == 3 and kinds.count("position") == 3
+
+
+def root_columns(motion: Motion) -> tuple[np.ndarray, np.ndarray]:
+    """(rotation columns in Euler order (3,), position columns ordered x, y, z (3,))."""
+    sk = motion.skeleton
+    root = sk.joints[0]
+    rot = np.array([c for c in root.channels if sk.channels[c].kind == "rotation"], np.intp)
+    pos = {sk.channels[c].axis: c for c in root.channels if sk.channels[c].kind == "position"}
+    return rot, np.array([pos["x"], pos["y"], pos["z"]], np.intp)
+
+
+def split_root(motion: Motion, frames: np.ndarray | None = None, closed: bool = False
+               ) -> RootTrack:
+    """The root track of ``motion`` at frame indices ``frames`` (default: all).
+
+    For ``closed`` the frames are the cycle's frames plus the one that follows it.
+    Requires :func:`has_root_motion`.
+    """
+    sk = motion.skeleton
+    root = sk.joints[0]
+    idx = np.arange(motion.n_frames) if frames is None else np.asarray(frames, np.intp)
+    sub = motion.with_frames(motion.frames[idx])
+    rot = local_rotations(sub, 0)
+    quat = rot.as_quat()  # (x, y, z, w)
+    psi = np.unwrap(2.0 * np.arctan2(quat[:, UP], quat[:, 3]))
+    tilt_rot = Rotation.from_rotvec(np.outer(-psi, _unit(UP))) * rot
+    tilt = _to_euler(tilt_rot, root)
+    _, pos_cols = root_columns(motion)
+    pos = sub.frames[:, pos_cols]
+    planar = pos[:, PLANE]
+    steps = np.diff(planar, axis=0)
+    mid = 0.5 * (psi[1:] + psi[:-1])
+    local = np.einsum("kij,kj->ki", yaw2(-mid), steps)
+    path = np.vstack([np.zeros((1, 2)), np.cumsum(local, axis=0)])
+    return RootTrack(psi=psi, path=path, start=planar[0].copy(), height=pos[:, UP].copy(),
+                     tilt=tilt, closed=closed)
+
+
+def integrate_path(start: np.ndarray, psi: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """(S, 2) world (x, z) from a start point, headings (S,) and local path (S, 2)."""
+    steps = np.diff(path, axis=0)
+    mid = 0.5 * (psi[1:] + psi[:-1])
+    world = np.einsum("kij,kj->ki", yaw2(mid), steps)
+    return np.vstack([start[None, :], start[None, :] + np.cumsum(world, axis=0)])
+
+
+def root_values(motion: Motion, psi: np.ndarray, tilt: np.ndarray, planar: np.ndarray,
+                height: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Root channel values in file units for heading (F,), tilt (F, 3) radians, (x, z) (F, 2)
+    and height (F,): returns (rotation values (F, 3) in Euler order, positions (F, 3) x y z)."""
+    sk = motion.skeleton
+    root = sk.joints[0]
+    c = Rotation.from_matrix(root.axis)
+    tilt_rot = c * Rotation.from_euler(root.euler, tilt) * c.inv()
+    full = Rotation.from_rotvec(np.outer(psi, _unit(UP))) * tilt_rot
+    angles = _to_euler(full, root)
+    if sk.angle_unit == "deg":
+        angles = np.rad2deg(angles)
+    pos = np.empty((len(psi), 3))
+    pos[:, PLANE[0]] = planar[:, 0]
+    pos[:, PLANE[1]] = planar[:, 1]
+    pos[:, UP] = height
+    return angles, pos
+
+
+def next_cycle_frame(motion: Motion, turn: float, displacement: np.ndarray) -> np.ndarray:
+    """(C,) frame values of the pose after a loop's last frame: frame 0 turned by ``turn``
+    (radians) about the vertical through its root, then moved by ``displacement`` (x, z)."""
+    sk = motion.skeleton
+    root = sk.joints[0]
+    rot_cols, pos_cols = root_columns(motion)
+    first = motion.with_frames(motion.frames[:1])
+    turned = Rotation.from_rotvec(turn * _unit(UP)) * local_rotations(first, 0)
+    angles = _to_euler(turned, root)[0]
+    if sk.angle_unit == "deg":
+        angles = np.rad2deg(angles)
+    out = np.array(motion.frames[0])
+    # the Euler branch nearest frame 0's values keeps the unwrapped track continuous
+    turns = 360.0 if sk.angle_unit == "deg" else 2 * np.pi
+    out[rot_cols] = angles + turns * np.round((out[rot_cols] - angles) / turns)
+    out[pos_cols[PLANE[0]]] += displacement[0]
+    out[pos_cols[PLANE[1]]] += displacement[1]
+    return out
+
+
+def _to_euler(rot: Rotation, root) -> np.ndarray:
+    """(F, 3) unwrapped Euler angles (radians) of C^-1 rot C in the root's sequence."""
+    c = Rotation.from_matrix(root.axis)
+    e = (c.inv() * rot * c).as_euler(root.euler)
+    return np.unwrap(e, axis=0)
+
+
+def _unit(axis: int) -> np.ndarray:
+    e = np.zeros(3)
+    e[axis] = 1.0
+    return e
+
+
+def blend_root(tracks: list[RootTrack], weights: np.ndarray, times: list[np.ndarray]
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted blend of root paths: (psi (F,), world (x, z) (F, 2)) at the output frames.
+
+    tracks: one per input; weights (N,) summing to 1; times[i] (F,) the clip time of input i
+    at each output frame (the alignment warp, lifted to R for cycles).  The start heading is
+    the weighted circular mean, the start point the weighted mean of the inputs' points at
+    their aligned start; the local path and the heading change are blended linearly.
+    """
+    w = np.asarray(weights, dtype=np.float64)
+    psi0 = None
+    psi = 0.0
+    path = 0.0
+    start = 0.0
+    for wi, tr, t in zip(w, tracks, times):
+        p_i, path_i = tr.at(t)
+        if psi0 is None:
+            psi0 = p_i[0]
+        rel0 = _wrap(p_i[0] - psi0)
+        psi = psi + wi * (p_i - p_i[0] + rel0)
+        path = path + wi * (path_i - path_i[0])
+        start = start + wi * tr.position(float(t[0]))
+    psi = psi + psi0
+    return psi, integrate_path(np.asarray(start), psi, path)
+
+
+def _wrap(a: float) -> float:
+    """a wrapped into [-pi, pi)."""
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def fit_to_feet(motion: Motion, strength: float = 1.0) -> Motion:
+    """``motion`` with its root's horizontal path corrected so that feet on the ground stay.
+
+    Moving the root horizontally moves every point alike and leaves heights (hence the
+    contact weights of :mod:`blendquality`) unchanged, so one pass is exact: each frame step
+    the root takes minus the mean slide of the feet weighted by contact^``CONTACT_FOCUS`` (the
+    most firmly planted point leads: a rolling foot's heel and toe and the other foot's
+    lift-off do not pull), times min(1, total contact weight) (no correction in flight), low-passed over ``FIT_SMOOTHING_S`` so the
+    correction adds no jerk of its own.  strength in [0, 1] scales the correction (0: the
+    motion unchanged).  Requires :func:`has_root_motion`.
+    """
+    from mocapgeo.ops.blendquality import foot_steps
+
+    if motion.n_frames < 2:
+        return motion
+    weight, step = foot_steps(motion)
+    focus = weight ** CONTACT_FOCUS
+    slide = np.einsum("fk,fkd->fd", focus, step) / np.maximum(focus.sum(axis=1), 1e-300)[:, None]
+    slide *= np.minimum(weight.sum(axis=1), 1.0)[:, None]
+    sigma = FIT_SMOOTHING_S / motion.frame_time
+    if sigma > 0:
+        from scipy.ndimage import gaussian_filter1d
+
+        slide = gaussian_filter1d(slide, sigma, axis=0, mode="nearest")
+    _, pos_cols = root_columns(motion)
+    frames = np.array(motion.frames)
+    correction = np.vstack([np.zeros((1, 2)), -strength * np.cumsum(slide, axis=0)])
+    frames[:, pos_cols[PLANE[0]]] += correction[:, 0]
+    frames[:, pos_cols[PLANE[1]]] += correction[:, 1]
+    return motion.with_frames(frames)

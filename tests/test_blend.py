@@ -1,0 +1,460 @@
+"""Blends and means of motions: exact ends, geodesic distances, loops, root motion, quality."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import SAMPLES, SUBJECT16, needs_shared
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+from mocapgeo.errors import MocapError
+from mocapgeo.manifold import closed as cc
+from mocapgeo.manifold import curves, sphere
+from mocapgeo.ops import blend as bl
+from mocapgeo.ops import blendquality as quality
+from mocapgeo.ops import mean as mn
+from mocapgeo.ops import rootblend
+from mocapgeo.skeleton.kinematics import local_rotations, world_positions
+from mocapgeo.skeleton.model import Channel, Joint, Motion, Skeleton
+
+
+def _load(name, folder=SAMPLES):
+    from mocapgeo import io
+
+    return io.load(str(folder / name))
+
+
+@pytest.fixture(scope="module")
+def walk():
+    return _load("16_15.amc")
+
+
+@pytest.fixture(scope="module")
+def run():
+    return _load("16_35.amc")
+
+
+@pytest.fixture(scope="module")
+def shape_clips(walk, run):
+    return bl.prepare(walk, run, "shape")
+
+
+def _chain(euler="xyz", unit="deg") -> Skeleton:
+    """Root (3 positions + 3 rotations), a hip and a knee with a foot end site."""
+    chans = [Channel(0, "position", a) for a in "xyz"] + [Channel(0, "rotation", a)
+                                                         for a in euler.lower()]
+    chans += [Channel(1, "rotation", a) for a in euler.lower()] + [Channel(2, "rotation", "x")]
+    joints = [Joint("root", -1, [0, 0, 0], range(6), euler),
+              Joint("hip", 0, [0, -5, 0], range(6, 9), euler),
+              Joint("knee", 1, [0, -5, 0], (9,), euler[0], end_site=np.array([0, -5, 1.0]))]
+    return Skeleton(joints, chans, unit, "bvh")
+
+
+def _synthetic(skel: Skeleton, frames: int, speed: float, turn: float, phase: float,
+               ft: float = 1 / 60) -> Motion:
+    t = np.arange(frames) * ft
+    f = np.zeros((frames, skel.n_channels))
+    heading = turn * t
+    f[:, 0] = speed * np.cumsum(np.sin(heading)) * ft
+    f[:, 2] = speed * np.cumsum(np.cos(heading)) * ft
+    f[:, 1] = 10 + 0.3 * np.sin(4 * np.pi * t + phase)
+    f[:, 3:6] = np.column_stack([5 * np.sin(2 * np.pi * t), np.rad2deg(heading),
+                                 3 * np.cos(2 * np.pi * t)])
+    f[:, 6] = 30 * np.sin(2 * np.pi * t + phase)
+    f[:, 9] = 20 + 15 * np.sin(2 * np.pi * t + phase + 1)
+    return Motion(skel, f, ft, source="synthetic.bvh")
+
+
+# -- root motion -------------------------------------------------------------------------------
+
+@settings(deadline=None, max_examples=25)
+@given(speed=st.floats(0, 50), turn=st.floats(-2, 2), phase=st.floats(0, 6.3),
+       frames=st.integers(5, 80), euler=st.sampled_from(["xyz", "ZXY", "zyx", "YXZ"]))
+def test_root_split_and_rebuild_round_trip(speed, turn, phase, frames, euler):
+    m = _synthetic(_chain(euler), frames, speed, turn, phase)
+    tr = rootblend.split_root(m)
+    planar = rootblend.integrate_path(tr.start, tr.psi, tr.path)
+    _, pos_cols = rootblend.root_columns(m)
+    assert np.allclose(planar, m.frames[:, pos_cols][:, [0, 2]], atol=1e-9)
+    angles, pos = rootblend.root_values(m, tr.psi, tr.tilt, planar, tr.height)
+    frames = np.array(m.frames)
+    rot_cols, _ = rootblend.root_columns(m)
+    frames[:, rot_cols] = angles
+    frames[:, pos_cols] = pos
+    back = m.with_frames(frames)
+    r0, r1 = local_rotations(m, 0), local_rotations(back, 0)
+    assert np.allclose((r0.inv() * r1).magnitude(), 0, atol=1e-9)
+    assert np.allclose(world_positions(back), world_positions(m), atol=1e-8)
+
+
+def test_heading_is_the_twist_about_up():
+    m = _synthetic(_chain("xyz"), 30, 10, 1.0, 0.0)
+    tr = rootblend.split_root(m)
+    # the tilt holds no rotation about y: its twist is zero
+    c = Rotation.from_euler("xyz", tr.tilt)
+    q = c.as_quat()
+    assert np.allclose(np.arctan2(q[:, 1], q[:, 3]), 0, atol=1e-9)
+
+
+def test_cycle_track_extends_with_drift():
+    m = _synthetic(_chain(), 61, 20, 0.5, 0.0)
+    tr = rootblend.split_root(m, closed=True)
+    psi1, path1 = tr.at(np.array([1.25]))
+    psi0, path0 = tr.at(np.array([0.25]))
+    assert np.isclose(psi1[0] - psi0[0], tr.psi[-1] - tr.psi[0])
+    assert np.allclose(path1 - path0, tr.path[-1] - tr.path[0])
+    assert np.allclose(tr.position(1.0), tr.position(0.999999), atol=1e-3)
+
+
+# -- exact ends, distances, loops ---------------------------------------------------------------
+
+def test_open_blend_ends_reproduce_the_inputs(walk, run):
+    res = bl.blend(walk, run, [0.0, 1.0], space="open")
+    a0 = res.motions[0]
+    assert a0.n_frames == walk.n_frames
+    assert np.abs(a0.frames - walk.frames).max() < 1e-9
+    assert np.abs(world_positions(a0) - world_positions(walk)).max() < 1e-9
+    b1 = res.motions[1]
+    assert b1.n_frames == run.n_frames
+    # B is resampled through A's grid (470 samples): its poses come back closely
+    assert np.abs(world_positions(b1) - world_positions(run)).max() < 0.05
+
+
+@pytest.mark.parametrize("space", ["open", "closed", "shape"])
+def test_curve_ends_exact_and_distance_linear(walk, run, shape_clips, space):
+    if space == "open":
+        ca, cb = bl.make_clip(walk), bl.make_clip(run)
+    else:
+        ca, cb, _ = shape_clips
+    s_values = [0.25, 0.5, 0.75]
+    m = 60
+    g = bl.geometry(ca, cb, space, m, s_values)
+    assert np.abs(bl.blend_curve(g, 0.0) - g.srv_a.curve()).max() < 1e-9
+    assert np.abs(bl.blend_curve(g, 1.0) - g.srv_b.curve()).max() < 1e-9
+    if space == "open":
+        assert np.abs(g.srv_a.curve() - g.ca).max() < 1e-9
+        for s in s_values:
+            q = sphere.slerp(g.srv_a.q, g.srv_b.q, s)
+            assert abs(float(sphere.distance(g.srv_a.q, q)) - s * g.length) <= 1e-3 * g.length
+        return
+    steps = sphere.distance(g.path[:-1], g.path[1:])
+    along = np.concatenate([[0.0], np.cumsum(steps)]) / steps.sum()
+    k = len(g.path) - 1
+    assert np.allclose(along, np.arange(k + 1) / k, atol=1e-3)
+    for s in s_values:
+        q = bl.point_on_path(g.path, s, True)
+        assert np.linalg.norm(cc.residual(q)) < 1e-10
+
+
+@pytest.mark.parametrize("space", ["closed", "shape"])
+def test_closed_blends_are_loops(shape_clips, space):
+    ca, cb, _ = shape_clips
+    res = bl.blend_clips(ca, cb, [0.3, 0.5], space=space)
+    g = bl.geometry(ca, cb, space, ca.n_frames, [0.3, 0.5])
+    for s, mo in zip([0.3, 0.5], res.motions):
+        c = bl.blend_curve(g, s)
+        srvc = curves.to_srv(c, closed=True)
+        full = curves.srv_inverse(srvc.q * np.sqrt(srvc.length), c[0], closed=False)
+        assert np.abs(full[-1] - full[0]).max() < 1e-9
+        # written joint angles go round: the seam step is like the steps inside
+        ang = mo.angles(mo.skeleton.columns("joint_rotation"))
+        inner = np.abs(np.diff(ang, axis=0)).max()
+        seam = np.abs(ang[0] - ang[-1]).max()
+        assert seam <= 1.5 * inner
+
+
+def test_durations_and_frame_rates(walk, run):
+    slow = run.with_frames(run.frames[::2], frame_time=2 * run.frame_time)
+    res = bl.blend(walk, slow, [0.5], space="open")
+    mo = res.motions[0]
+    expect = 0.5 * walk.duration + 0.5 * slow.duration
+    assert mo.frame_time == walk.frame_time
+    assert abs(mo.duration - expect) <= walk.frame_time
+    res = bl.blend(walk, slow, [0.5], space="open", frame_time=1 / 30)
+    assert res.motions[0].frame_time == pytest.approx(1 / 30)
+
+
+def test_different_layouts_are_refused(walk):
+    other = _synthetic(_chain(), 40, 10, 0, 0)
+    with pytest.raises(MocapError, match="same joints and channels"):
+        bl.blend(walk, other, [0.5])
+
+
+def test_inputs_are_not_modified(walk, run):
+    before = walk.frames.copy(), run.frames.copy()
+    bl.blend(walk, run, [0.5], space="open")
+    assert np.array_equal(walk.frames, before[0]) and np.array_equal(run.frames, before[1])
+
+
+def test_synthetic_blend_keeps_root_consistent():
+    sk = _chain()
+    a = _synthetic(sk, 121, 30, 0.0, 0.0)
+    b = _synthetic(sk, 121, 60, 0.4, 0.5)
+    res = bl.blend(a, b, [0.0, 0.5, 1.0], space="open", fit_feet=False)
+    d = [np.linalg.norm(m.frames[-1, [0, 2]] - m.frames[0, [0, 2]]) for m in res.motions]
+    assert d[0] < d[1] < d[2]
+    assert np.abs(res.motions[0].frames - a.frames).max() < 1e-9
+
+
+# -- quality -------------------------------------------------------------------------------------
+
+def test_foot_points_are_the_feet(walk):
+    from mocapgeo.skeleton.kinematics import point_names
+
+    names = {point_names(walk.skeleton)[i] for i in quality.foot_points(walk.skeleton)}
+    assert {"lfoot", "rfoot"} <= names
+    assert not any("hand" in n or "head" in n for n in names)
+
+
+def test_foot_fit_removes_added_sliding(walk):
+    frames = np.array(walk.frames)
+    frames[:, 0] += 20.0 * np.arange(walk.n_frames) * walk.frame_time   # root slides 20 u/s
+    sliding = walk.with_frames(frames)
+    fitted = rootblend.fit_to_feet(sliding)
+    # with the fit's own contacts (each point's own floor: none of the added skating left) and
+    # with the former single floor (the fit with that floor left 8 % to 11 %)
+    for floor in ("take", "point"):
+        before = quality.foot_skating(walk, floor=floor)
+        added = quality.foot_skating(sliding, floor=floor) - before
+        assert added > 2.5 * before
+        assert quality.foot_skating(fitted, floor=floor) - before < 0.2 * added
+    # heights and poses relative to the root are untouched
+    assert np.allclose(fitted.frames[:, 1], walk.frames[:, 1])
+    assert np.allclose(fitted.frames[:, 3:], walk.frames[:, 3:])
+
+
+def test_shape_blend_skates_no_more_than_the_inputs(shape_clips):
+    ca, cb, _ = shape_clips
+    worst = max(quality.foot_skating(ca.motion), quality.foot_skating(cb.motion))
+    res = bl.blend_clips(ca, cb, [0.25, 0.5, 0.75], space="shape")
+    geo_sk = [quality.foot_skating(m) for m in res.motions]
+    # (on this pair the plain linear blend skates about as little: see docs/sections/blend.md)
+    assert max(geo_sk) <= 1.1 * worst
+    # smoothness that does not reward moving less: within 1.1 x the rougher input (0.76 here)
+    qa, qb = quality.quality(ca.motion), quality.quality(cb.motion)
+    for key in ("jerk_dimless", "foot_jerk_dimless"):
+        rough = max(qa[key], qb[key])
+        assert max(quality.quality(m)[key] for m in res.motions) <= 1.1 * rough, key
+
+
+@needs_shared
+def test_shared_walk_run_pair_skating():
+    a = _load("16_21.amc", SUBJECT16)
+    b = _load("16_45.amc", SUBJECT16)
+    ca, cb, _ = bl.prepare(a, b, "shape")
+    worst = max(quality.foot_skating(ca.motion), quality.foot_skating(cb.motion))
+    res = bl.blend_clips(ca, cb, [0.5], space="shape")
+    lin = bl.blend_clips(ca, cb, [0.5], space="shape", linear=True)
+    sk = quality.foot_skating(res.motions[0])
+    assert sk <= 1.1 * worst
+    assert sk < quality.foot_skating(lin.motions[0])
+    # on this pair the plain linear blend's out-of-phase mix is the rougher (542 against 274)
+    q_geo, q_lin = quality.quality(res.motions[0]), quality.quality(lin.motions[0])
+    dj_worst = max(quality.dimensionless_jerk(ca.motion), quality.dimensionless_jerk(cb.motion))
+    assert q_geo["jerk_dimless"] <= 1.1 * dj_worst
+    assert q_geo["jerk_dimless"] < q_lin["jerk_dimless"]
+    assert q_geo["foot_slide"] < q_lin["foot_slide"]
+
+
+def _scaled(motion: Motion, k: float) -> Motion:
+    """``motion`` on a skeleton k times as large (offsets, end sites, root positions)."""
+    from dataclasses import replace
+
+    skel = motion.skeleton
+    joints = [replace(j, offset=k * j.offset,
+                      end_site=None if j.end_site is None else k * j.end_site)
+              for j in skel.joints]
+    frames = np.array(motion.frames)
+    pos_cols = [i for i, c in enumerate(skel.channels) if c.kind == "position"]
+    frames[:, pos_cols] *= k
+    return Motion(replace(skel, joints=tuple(joints)), frames, motion.frame_time)
+
+
+def _smooth_path(t, period, amps, travel):
+    """(F, 3, 3) positions of three points: smooth periodic swings plus steady travel."""
+    w = 2 * np.pi / period
+    base = np.stack([np.sin(w * t), np.cos(2 * w * t + 0.3), np.sin(3 * w * t + 1.0)], axis=-1)
+    pts = [a * np.roll(base, i, axis=-1) for i, a in enumerate(amps)]
+    return np.stack(pts, axis=1) + travel * t[:, None, None]
+
+
+@settings(deadline=None, max_examples=15)
+@given(st.floats(0.1, 10.0), st.floats(-3.0, 3.0), st.floats(0.0, 2 * np.pi))
+def test_dimensionless_jerk_ignores_amplitude_travel_and_pose(amp, speed, yaw):
+    t = np.arange(240) / 120.0
+    base = _smooth_path(t, 1.0, (1.0, 0.5, 2.0), np.zeros(3))
+    moved = amp * base @ Rotation.from_euler("y", yaw).as_matrix().T
+    moved = moved + np.array([speed, 0.0, 0.3 * speed]) * t[:, None, None] + [5.0, 1.0, -2.0]
+    q0 = quality.jerk_measures(base, 1 / 120)
+    q1 = quality.jerk_measures(moved, 1 / 120)
+    assert np.isclose(q1["jerk_dimless"], q0["jerk_dimless"], rtol=1e-9)
+    assert np.isclose(q1["jerk_smooth"], amp * q0["jerk_smooth"], rtol=1e-9)   # raw: amplitude
+    assert np.isclose(q1["jerk"], amp * q0["jerk"], rtol=1e-9)
+
+
+@settings(deadline=None, max_examples=10)
+@given(st.floats(0.6, 1.6), st.sampled_from([1 / 120, 1 / 60, 1 / 100, 1 / 30]))
+def test_dimensionless_jerk_ignores_playback_speed_and_frame_rate(c, frame_time):
+    """The same movement played c times slower, sampled at another rate: jerk_dimless holds
+    (to the fixed low-pass's few-% damping), raw jerk scales as c^-3."""
+    def measures(c, ft):
+        t = np.arange(round(2.0 * c / ft) + 1) * ft
+        return quality.jerk_measures(_smooth_path(t, c, (1.0, 0.5, 2.0), np.ones(3)), ft)
+
+    ref = measures(1.0, 1 / 120)
+    q = measures(c, frame_time)
+    assert np.isclose(q["jerk_dimless"], ref["jerk_dimless"], rtol=0.05)
+    assert np.isclose(q["jerk"] * c ** 3, ref["jerk"], rtol=0.05)
+
+
+def test_dimensionless_jerk_of_a_circle():
+    t = np.arange(241) / 120.0                                  # two turns in 2 s
+    pts = np.stack([np.cos(2 * np.pi * t), 0 * t, np.sin(2 * np.pi * t)], axis=-1)[:, None]
+    dj = quality.jerk_measures(pts, 1 / 120)["jerk_dimless"]
+    # (the ends trimmed after the low-pass leave not quite whole turns: 0.4 %)
+    assert np.isclose(dj, (2 * np.pi * 2) ** 2, rtol=1e-2)
+
+
+@pytest.mark.parametrize("name", ["16_15.amc", "16_35.amc"])
+def test_quality_is_invariant_to_skeleton_size(name):
+    m = _load(name)
+    m = m.with_frames(m.frames[:200])
+    q, q3 = quality.quality(m), quality.quality(_scaled(m, 3.0))
+    for key in ("foot_slide", "jerk_dimless", "foot_jerk_dimless"):
+        assert np.isclose(q3[key], q[key], rtol=1e-8), key
+    for key in ("foot_skating", "jerk", "jerk_smooth", "foot_jerk_smooth"):
+        assert np.isclose(q3[key], 3.0 * q[key], rtol=1e-8), key
+
+
+def test_frame_rate_does_not_bias_jerk(walk):
+    """16_15 at 120 fps and every second frame at 60 fps: the low-passed measures agree (to
+    0.5 %; the raw per-sample jerk, mostly capture noise, drops to 0.12x)."""
+    m = walk
+    half = m.with_frames(m.frames[::2], frame_time=2 * m.frame_time)
+    q, qh = quality.quality(m), quality.quality(half)
+    for key in ("jerk_smooth", "jerk_dimless", "foot_jerk_smooth", "foot_jerk_dimless"):
+        assert np.isclose(qh[key], q[key], rtol=0.03), (key, q[key], qh[key])
+
+
+def test_foot_slide_is_a_fraction_that_sees_sliding(walk):
+    frames = np.array(walk.frames)
+    frames[:, 0] += 20.0 * np.arange(walk.n_frames) * walk.frame_time   # root slides 20 u/s
+    sliding = walk.with_frames(frames)
+    s0, s1 = quality.foot_slide(walk), quality.foot_slide(sliding)
+    assert 0.0 <= s0 < 0.1 and s0 < s1 <= 1.0
+    # sliding shows at half and double the contact height too (at double, swinging feet near
+    # the floor count as well: the walk alone then slides 0.21 of its feet's travel)
+    for h in (quality.POINT_CONTACT_HEIGHT / 2, 2 * quality.POINT_CONTACT_HEIGHT):
+        assert quality.foot_skating(sliding, contact_height=h) > 2 * quality.foot_skating(
+            walk, contact_height=h)
+
+
+# -- means ---------------------------------------------------------------------------------------
+
+def _open_curves(motions, m):
+    clips, _ = mn.clips_for(motions, "open")
+    c0 = bl.resample_clip(clips[0], m)
+    return [sphere.normalize(curves.srv(bl.resample_clip(c, m)))
+            for c in clips[:1]] + [sphere.normalize(curves.srv(
+                bl.match_turns(bl.resample_clip(c, m), c0, c0.shape[1] - 1))) for c in clips[1:]]
+
+
+def test_open_mean_is_closer_than_any_member(walk, run):
+    jump = _load("16_01.amc")
+    motions = [walk, run, jump]
+    m = 80
+    res = mn.mean_motion(motions, space="open", samples=m)
+    qs = _open_curves(motions, m)
+    cost_mean = sum(d ** 2 for d in res.report["distances"])
+    for qi in qs:
+        cost_i = sum(float(sphere.distance(qi, qj)) ** 2 for qj in qs)
+        assert cost_mean < cost_i
+    assert res.report["costs"] == sorted(res.report["costs"], reverse=True)
+    assert res.motion.n_frames > 2
+
+
+def test_mean_with_one_weight_is_that_motion(walk, run):
+    res = mn.mean_motion([walk, run], weights=[1, 0], space="open", samples=walk.n_frames - 1)
+    assert np.abs(world_positions(res.motion) - world_positions(walk)).max() < 1e-6
+
+
+def test_mean_weights_checked(walk, run):
+    with pytest.raises(MocapError):
+        mn.mean_motion([walk, run], weights=[1, -1])
+    with pytest.raises(MocapError):
+        mn.mean_motion([walk, run], weights=[1])
+
+
+@settings(deadline=None, max_examples=20)
+@given(s=st.floats(0.0, 1.0), phase=st.floats(0, 6.3), speed=st.floats(5, 60))
+def test_open_blend_is_symmetric_in_its_ends(s, phase, speed):
+    sk = _chain()
+    a = _synthetic(sk, 61, 30, 0.0, 0.0)
+    b = _synthetic(sk, 61, speed, 0.3, phase)
+    g_ab = bl.geometry(bl.make_clip(a), bl.make_clip(b), "open", 60, [s])
+    g_ba = bl.geometry(bl.make_clip(b), bl.make_clip(a), "open", 60, [1 - s])
+    c_ab = bl.blend_curve(g_ab, s)
+    c_ba = bl.blend_curve(g_ba, 1 - s)
+    assert np.abs(c_ab - c_ba).max() < 1e-9
+    d = float(sphere.distance(g_ab.srv_a.q, sphere.slerp(g_ab.srv_a.q, g_ab.srv_b.q, s)))
+    assert abs(d - s * g_ab.length) < 1e-9
+
+
+def test_same_layout_other_skeleton_writes_the_chosen_one():
+    from dataclasses import replace
+
+    sk_a = _chain()
+    joints = list(sk_a.joints)
+    joints[1] = replace(joints[1], offset=np.array([0, -7.0, 0]))
+    sk_b = replace(sk_a, joints=tuple(joints))
+    a = _synthetic(sk_a, 61, 30, 0.0, 0.0)
+    b = Motion(sk_b, _synthetic(sk_a, 61, 40, 0.0, 0.5).frames, a.frame_time, "b.bvh")
+    res = bl.blend(a, b, [0.5], space="open")
+    assert res.motions[0].skeleton is sk_a
+    res = bl.blend(a, b, [0.5], space="open", skeleton=sk_b)
+    assert res.motions[0].skeleton is sk_b
+
+
+def test_blends_are_continuous_at_the_ends(walk, run):
+    res = bl.blend(walk, run, [0.0, 1e-4], space="open")
+    a0, a1 = res.motions
+    assert a0.n_frames == a1.n_frames
+    assert np.abs(world_positions(a0) - world_positions(a1)).max() < 0.05
+    assert bl.fit_strength(0.0) == 0.0 == bl.fit_strength(1.0)
+    assert bl.fit_strength(0.5) == 1.0
+
+
+def test_closed_mean_is_closer_than_any_member(walk, run):
+    from mocapgeo.manifold import geodesic
+
+    jump = _load("16_01.amc")
+    motions = [walk, run, jump]
+    m = 40
+    res = mn.mean_motion(motions, space="closed", samples=m)
+    clips, _ = mn.clips_for(motions, "closed")
+    c0 = bl.resample_clip(clips[0], m)
+    qs = [cc.project(curves.to_srv(bl.match_turns(bl.resample_clip(c, m), c0,
+                                                   c0.shape[1] - 1), True).q) for c in clips]
+    cost_mean = sum(d ** 2 for d in res.report["distances"])
+    for i, qi in enumerate(qs):
+        cost_i = sum(geodesic.path_straighten(qi, qj).length ** 2
+                     for j, qj in enumerate(qs) if j != i)
+        assert cost_mean < cost_i
+    assert res.report["converged"]
+
+
+def test_cycle_counts_matched(shape_clips):
+    _, _, cut = shape_clips
+    assert (cut["a"]["cycles"], cut["b"]["cycles"]) == (1, 1)
+    tried = cut["cycle_pairs_tried"]
+    assert tried["1:1"] == min(tried.values())
+
+
+@needs_shared
+def test_two_run_cycles_match_a_double_period_walk():
+    a = _load("16_24.amc", SUBJECT16)     # its detected period holds two gait cycles
+    b = _load("16_37.amc", SUBJECT16)
+    _, _, cut = bl.prepare(a, b, "shape")
+    assert (cut["a"]["cycles"], cut["b"]["cycles"]) == (1, 2)
