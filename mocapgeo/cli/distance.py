@@ -1,0 +1,200 @@
+"""``mocapgeo distance`` (matrix of all pairs, or ``--query`` nearest neighbours) and
+``mocapgeo index`` (prepared curves of a database, stored once in an .npz)."""
+
+from __future__ import annotations
+
+import click
+
+from mocapgeo.cli.common import jobs_option, keep_going_option, reporter, verbosity_options
+
+METRIC_CHOICES = ("l2", "open", "closed", "shape")
+#: default --heading-weight of the SRV metrics (mocapgeo.ops.dataset.DEFAULT_HEADING_WEIGHT;
+#: repeated here so that --help imports no numpy; a test checks they agree)
+HEADING_DEFAULT = 5.0
+
+
+def curve_options(f):
+    """``--samples M``, ``--channels``, the weights and ``--asf`` (distance, index, cluster)."""
+    f = click.option("--heading-weight", type=click.FloatRange(min=0), default=None,
+                     help="Weight of the root's heading (yaw about the vertical, from forward "
+                     "kinematics) added as one more channel; 0 = none [default: 0 for l2, "
+                     f"{HEADING_DEFAULT:g} for the others and for index].")(f)
+    f = click.option("--root-weight", type=click.FloatRange(min=0, min_open=True), default=1.0,
+                     show_default=True, help="With --channels rotations: weight of the root's"
+                     " rotation against one joint's (turns and veers count more).")(f)
+    f = click.option("--channels", type=click.Choice(["joints", "rotations"]), default=None,
+                     help="Angle channels: joint rotations, or with the root's Euler rotation "
+                     "channels too [default: joints].")(f)
+    f = click.option("--samples", "-M", "samples", type=click.IntRange(min=8), default=100,
+                     show_default=True, help="Segments of the time-rescaled curves.")(f)
+    f = click.option("--asf", type=click.Path(dir_okay=False),
+                     help="Skeleton for AMC files (default: the .asf beside each).")(f)
+    return f
+
+
+def distance_options(f):
+    """The options of ``distance`` that decide the values: metric, curves, cache, jobs."""
+    f = curve_options(f)
+    f = click.option("--metric", type=click.Choice(METRIC_CHOICES), default="shape",
+                     show_default=True, help="l2 (linear), open (sphere), closed (C^c "
+                     "geodesic), shape (motion space: start point and warp factored out).")(f)
+    f = click.option("--cache", "cache_dir", type=click.Path(file_okay=False),
+                     help="Keep finished pairs in this folder; reruns compute only new pairs.")(f)
+    return jobs_option(f)
+
+
+class _Progress:
+    """A rich progress bar on stderr (only on a terminal), fed with (done, total)."""
+
+    def __init__(self, rep, label: str):
+        self.rep, self.label, self.bar, self.task = rep, label, None, None
+
+    def __enter__(self):
+        if self.rep.progress_enabled():
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
+
+            self.bar = Progress(TextColumn(self.label), BarColumn(), MofNCompleteColumn(),
+                                TimeElapsedColumn(), TimeRemainingColumn(),
+                                console=self.rep.console(), transient=True)
+            self.bar.start()
+        return self
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is None:
+            return
+        if self.task is None:
+            self.task = self.bar.add_task(self.label, total=total)
+        self.bar.update(self.task, completed=done, total=total)
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.stop()
+        return False
+
+
+def _scheduler_address(ctx, param, value):
+    """``--scheduler``: 'local' or a Dask address (a malformed one is a usage error)."""
+    if value is None:
+        return None
+    from mocapgeo.errors import MocapError
+    from mocapgeo.ops.dask_backend import check_address
+
+    try:
+        return check_address(value)
+    except MocapError as e:
+        raise click.BadParameter(str(e)) from None
+
+
+@click.command("distance")
+@click.argument("inputs", nargs=-1, required=True)
+@distance_options
+@click.option("-o", "--output", default="-", show_default=True,
+              help="Output file (.csv or .json); '-' = stdout.")
+@click.option("--format", "fmt", type=click.Choice(["csv", "json"]),
+              help="Output format (default: from the extension; stdout: csv).")
+@click.option("--query", type=click.Path(dir_okay=False),
+              help="Probe motion: list its K nearest motions instead of the matrix.")
+@click.option("-k", "k", type=click.IntRange(min=1), default=5, show_default=True,
+              help="Neighbours to list with --query.")
+@click.option("--scheduler", metavar="tcp://HOST:PORT|local", callback=_scheduler_address,
+              help="Run the pairs on this Dask scheduler; 'local' starts a LocalCluster of -j "
+              "workers (needs the 'distributed' extra).")
+@keep_going_option
+@verbosity_options
+def distance(inputs, metric, samples, channels, root_weight, heading_weight, asf, cache_dir, jobs, output, fmt,
+             query, k, scheduler, keep_going, quiet, verbose):
+    """Distance matrix of motions (files, folders, globs, .npz indexes), sorted by name.
+
+    Each unordered pair is computed once; the matrix is symmetric with a zero diagonal and
+    the same for any -j and any input order.  A pair that fails is reported and no matrix is
+    written (exit 1).  With --query FILE: the K nearest motions to FILE.
+    """
+    import time
+
+    from mocapgeo import __version__
+    from mocapgeo.cli.common import expand_inputs, n_jobs
+    from mocapgeo.ops import distance as dist
+    from mocapgeo.ops import matrix_io
+
+    rep = reporter(quiet, verbose)
+    paths = expand_inputs(inputs, extensions=(".amc", ".bvh", ".npz"))
+    opts = dist.options(metric, samples, channels, root_weight, heading_weight)
+    out_fmt = matrix_io.matrix_format(output, fmt)
+    on_error = rep.error if keep_going else None
+    workers = n_jobs(jobs)
+    t0 = time.perf_counter()
+    with _Progress(rep, f"{metric} pairs") as bar:
+        if query:
+            probe, names, values = dist.nearest(
+                query, paths, k, opts, jobs=workers, cache=cache_dir, progress=bar,
+                on_failure=rep.error, asf=asf, on_error=on_error, scheduler=scheduler)
+            text = matrix_io.dumps_neighbours(probe, names, values, out_fmt, metric=metric,
+                                              options=opts.as_dict(), version=__version__)
+        else:
+            dm = dist.distance_matrix(paths, opts, jobs=workers, cache=cache_dir, progress=bar,
+                                      on_failure=rep.error, asf=asf, on_error=on_error,
+                                      scheduler=scheduler)
+            text = matrix_io.dumps_matrix(dm, out_fmt)
+    from mocapgeo.io.atomic import write_text
+
+    write_text(output, text)
+    what = f"{len(names)} neighbours of {probe}" if query else \
+        f"{len(dm.names)} x {len(dm.names)} {metric} matrix"
+    where = f"{workers} worker(s)" if scheduler in (None, "local") else f"Dask at {scheduler}"
+    rep.detail(f"{what} in {time.perf_counter() - t0:.2f} s with {where}")
+    if rep.failures:
+        rep.note(f"mocapgeo: {len(rep.failures)} input(s) failed and were left out")
+        return 1
+    return 0
+
+
+@click.command("index")
+@click.argument("inputs", nargs=-1, required=True)
+@curve_options
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="Index file (.npz). An existing one is updated: unchanged files are reused.")
+@keep_going_option
+@verbosity_options
+def index(inputs, samples, channels, root_weight, heading_weight, asf, output, keep_going, quiet, verbose):
+    """Precompute the curves of a motion database into an .npz index.
+
+    `mocapgeo distance db.npz ...` and `--query` then skip parsing and resampling.  Entries
+    are keyed by the sha256 of each file (and its skeleton) and the curve options: rerunning
+    recomputes only files that changed or are new.
+    """
+    import os
+
+    from mocapgeo.cli.common import expand_inputs
+    from mocapgeo.errors import MocapError
+    from mocapgeo.ops import dataset
+
+    rep = reporter(quiet, verbose)
+    if not output.lower().endswith(".npz"):
+        raise click.BadParameter("the index must be an .npz file", param_hint="-o/--output")
+    paths = [p for p in expand_inputs(inputs) if p != "-"]
+    if not paths:
+        raise MocapError("no motion files given")
+    opts = dataset.CurveOptions(samples, channels or dataset.DEFAULT_CHANNELS, root_weight,
+                                dataset.DEFAULT_HEADING_WEIGHT if heading_weight is None
+                                else heading_weight)
+    old = None
+    if os.path.exists(output):
+        try:
+            old = dataset.load_index(output)
+        except MocapError as e:
+            rep.note(f"mocapgeo: {e}; building it anew")
+    cs = dataset.load_set(paths, opts, asf=asf, on_error=rep.error if keep_going else None,
+                          reuse=old)
+    dataset.save_index(cs, output)
+    reused = 0 if old is None else len(set(old.keys) & set(cs.keys))
+    rep.note(f"indexed {len(cs)} motions ({reused} reused, {len(cs) - reused} read) -> {output}")
+    if rep.failures:
+        return 1
+    return 0

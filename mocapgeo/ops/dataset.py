@@ -1,0 +1,367 @@
+"""A set of motions as prepared curves: parse, select channels, resample to M, prepare per metric.
+
+    CurveOptions(samples, channels, root_weight, heading_weight)
+                                             what a curve is made of (part of every cache key)
+    heading(motion) -> (F,)                  the root's heading about the vertical, unwrapped
+    CurveSet                                 names, file sha256s, content keys, curves (N, M+1, n)
+    load_set(paths, options, ...) -> CurveSet
+    prepare(curves, metric) -> (N, ...)      per-metric arrays that the pair functions read
+    save_index(cs, path) / load_index(path)  the ``mocapgeo index`` file (.npz, no pickle)
+
+A curve is the motion's angle channels in radians, unwrapped (MATH.md s.1), resampled on the
+rescaled time axis [0, 1] to M + 1 points (M segments), so that clips of any length and frame
+rate compare on the same grid.  Root translation is never part of it.
+
+With ``heading_weight`` > 0 the curve gets one more column: the root's heading (its yaw about
+the vertical ``UP_AXIS``), computed from the root's world rotation by forward kinematics, so it
+means the same whatever Euler convention the file uses (ASF extrinsic xyz, BVH ZXY, YXZ, ...).
+The heading of a rotation R is the angle h of the rotation about the vertical nearest to R
+(chordal / Frobenius distance): h = atan2(R_xz - R_zx, R_xx + R_zz) for y up.  That is the
+angle of the sum of the root's local z axis projected on the ground and its local x axis
+projected and turned by -90 degrees, so it stays defined when either axis tilts to vertical
+(it is undefined only for a body upside down and turned half round, a measure-zero set).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from mocapgeo.errors import MocapError
+
+#: channel selections: joint rotations only, or with the root's rotation
+CHANNELS = ("joints", "rotations")
+#: default number of segments of the resampled curves (the paper's scale)
+DEFAULT_SAMPLES = 100
+#: fewest segments a curve may have (the DP warp and the FFT shift need a few)
+MIN_SAMPLES = 8
+#: fewest frames a motion must have to make a curve
+MIN_FRAMES = 2
+#: largest closure residual |G(q)| accepted after projecting onto C^c
+CLOSURE_TOL = 1e-8
+#: tag and layout version of the index file; bump when its arrays change meaning
+INDEX_TAG = "mocapgeo-index-2"
+#: the vertical axis of the world frame (CMU ASF and BVH files are y-up); heading turns about it
+UP_AXIS = "y"
+#: default channel selection: joint rotations; the root's Euler channels are convention-specific,
+#: its heading column (below) carries the turn instead (bench/experiments/subject16_heading.py)
+DEFAULT_CHANNELS = "joints"
+#: default weight of the heading column (radians of joint angle per radian of heading); 0 = off.
+#: Chosen on CMU subject 16 in the middle of the flat region 2..10 (see docs/sections/cluster.md)
+DEFAULT_HEADING_WEIGHT = 5.0
+#: bytes read at a time when hashing a file
+HASH_CHUNK = 1 << 20
+
+
+@dataclass(frozen=True)
+class CurveOptions:
+    """What a curve is made of.
+
+    samples: M segments on [0, 1]; channels: 'joints' (non-root rotations) or 'rotations'
+    (the root's rotation too); root_weight: factor on the root's rotation columns (with
+    'rotations'), i.e. a weighted Euclidean metric on joint space in which turning the whole
+    body by one radian counts as much as ``root_weight`` radians of one joint;
+    heading_weight: factor on the extra heading column (:func:`heading`, any channels), 0 =
+    no heading column.
+    """
+
+    samples: int = DEFAULT_SAMPLES
+    channels: str = DEFAULT_CHANNELS
+    root_weight: float = 1.0
+    heading_weight: float = DEFAULT_HEADING_WEIGHT
+
+    def __post_init__(self):
+        if int(self.samples) < MIN_SAMPLES:
+            raise MocapError(f"--samples must be at least {MIN_SAMPLES}, not {self.samples}")
+        if self.channels not in CHANNELS:
+            raise MocapError(f"unknown channel selection {self.channels!r} (known: "
+                             f"{', '.join(CHANNELS)})")
+        w = float(self.root_weight)
+        if not (np.isfinite(w) and w > 0):
+            raise MocapError(f"--root-weight must be positive, not {self.root_weight}")
+        hw = float(self.heading_weight)
+        if not (np.isfinite(hw) and hw >= 0):
+            raise MocapError(f"--heading-weight must be 0 or positive, not {self.heading_weight}")
+        object.__setattr__(self, "samples", int(self.samples))
+        object.__setattr__(self, "root_weight", w)
+        object.__setattr__(self, "heading_weight", hw + 0.0)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True, eq=False)
+class CurveSet:
+    """N prepared motions, in the order of ``names``.
+
+    names: unique display names (file stems, or relative paths when stems clash);
+    paths: the files; sha256: hex digest of each file's bytes;
+    keys: content key of each curve (file + skeleton digests + curve options), used by caches;
+    curves: (N, M+1, n) float64 radians, read-only; options: the CurveOptions used.
+    """
+
+    names: tuple[str, ...]
+    paths: tuple[str, ...]
+    sha256: tuple[str, ...]
+    keys: tuple[str, ...]
+    curves: np.ndarray
+    options: CurveOptions
+
+    def __post_init__(self):
+        c = np.array(self.curves, dtype=np.float64, copy=True)
+        n = len(self.names)
+        if c.ndim != 3 or c.shape[0] != n:
+            raise ValueError(f"curves must be ({n}, M+1, n), got {c.shape}")
+        for f in ("names", "paths", "sha256", "keys"):
+            if len(getattr(self, f)) != n:
+                raise ValueError(f"{f} must hold {n} entries")
+            object.__setattr__(self, f, tuple(str(x) for x in getattr(self, f)))
+        c.setflags(write=False)
+        object.__setattr__(self, "curves", c)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def subset(self, idx: Sequence[int]) -> CurveSet:
+        """The entries at ``idx`` (in that order)."""
+        idx = [int(i) for i in idx]
+        return CurveSet(tuple(self.names[i] for i in idx), tuple(self.paths[i] for i in idx),
+                        tuple(self.sha256[i] for i in idx), tuple(self.keys[i] for i in idx),
+                        self.curves[idx] if idx else self.curves[:0], self.options)
+
+    @staticmethod
+    def concat(sets: Sequence[CurveSet]) -> CurveSet:
+        """One set of the entries of ``sets`` in order (same options and dimension)."""
+        sets = [s for s in sets if len(s)]
+        if not sets:
+            raise ValueError("no curves")
+        first = sets[0]
+        for s in sets[1:]:
+            if s.options != first.options or s.curves.shape[1:] != first.curves.shape[1:]:
+                raise MocapError(f"{s.paths[0]}: its curves ({s.curves.shape[2]} channels,"
+                                 f" {s.options}) do not match {first.paths[0]}'s"
+                                 f" ({first.curves.shape[2]} channels, {first.options})")
+        return CurveSet(sum((s.names for s in sets), ()), sum((s.paths for s in sets), ()),
+                        sum((s.sha256 for s in sets), ()), sum((s.keys for s in sets), ()),
+                        np.concatenate([s.curves for s in sets]), first.options)
+
+
+# -- hashing -----------------------------------------------------------------------------------
+
+def file_sha256(path: str) -> str:
+    """Hex sha256 of the file's bytes."""
+    h = hashlib.sha256()
+    try:
+        with open(path, "rb") as fh:
+            for chunk in iter(lambda: fh.read(HASH_CHUNK), b""):
+                h.update(chunk)
+    except OSError as e:
+        raise MocapError(e.strerror or str(e), path) from None
+    return h.hexdigest()
+
+
+def content_key(file_sha: str, skeleton_sha: str, options: CurveOptions) -> str:
+    """The key of one curve: what it was made from and how (hex sha256, 64 characters)."""
+    from mocapgeo import __version__
+
+    text = (f"{file_sha}|{skeleton_sha}|{options.samples}|{options.channels}|"
+            f"{options.root_weight!r}|{options.heading_weight!r}|{__version__}")
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _skeleton_file(path: str, asf: str | None) -> str | None:
+    """The ASF file an AMC is read with (None for BVH)."""
+    if not path.lower().endswith(".amc"):
+        return None
+    from mocapgeo.io import find_asf
+
+    return asf or find_asf(path)
+
+
+# -- curves ------------------------------------------------------------------------------------
+
+def channel_columns(skeleton, channels: str) -> np.ndarray:
+    """Frame columns (int) of the angle channels a curve is made of."""
+    groups = ("joint_rotation",) if channels == "joints" else ("root_rotation", "joint_rotation")
+    return skeleton.columns(*groups)
+
+
+def heading(motion) -> np.ndarray:
+    """(F,) radians: the root's heading about ``UP_AXIS`` on each frame, unwrapped in time.
+
+    From the root's world rotation R (forward kinematics, so independent of the Euler
+    convention): the angle of the rotation about the vertical nearest to R (module docstring).
+    """
+    from mocapgeo.skeleton.kinematics import local_rotations
+
+    m = local_rotations(motion, 0).as_matrix().reshape(-1, 3, 3)
+    u = "xyz".index(UP_AXIS)
+    a, b = (u + 1) % 3, (u + 2) % 3          # the ground plane's axes, right-handed about up
+    h = np.arctan2(m[:, b, a] - m[:, a, b], m[:, a, a] + m[:, b, b])
+    return np.unwrap(h)
+
+
+def motion_curve(motion, options: CurveOptions) -> np.ndarray:
+    """(M+1, n) radians: the motion's selected angle channels, unwrapped, time-rescaled; with
+    ``heading_weight`` > 0 the weighted :func:`heading` is the last column (n = channels + 1)."""
+    from mocapgeo.manifold.curves import resample
+
+    cols = channel_columns(motion.skeleton, options.channels)
+    if len(cols) == 0:
+        raise MocapError(f"no angle channels to compare (channels={options.channels!r})",
+                         motion.source or None)
+    if motion.n_frames < MIN_FRAMES:
+        raise MocapError(f"has {motion.n_frames} frame(s); a curve needs at least {MIN_FRAMES}",
+                         motion.source or None)
+    angles = motion.angles(cols)
+    if options.channels == "rotations" and options.root_weight != 1.0:
+        root = np.isin(cols, motion.skeleton.columns("root_rotation"))
+        angles[:, root] *= options.root_weight
+    if options.heading_weight > 0:
+        angles = np.column_stack([angles, options.heading_weight * heading(motion)])
+    return resample(angles, options.samples)
+
+
+def _display_names(paths: Sequence[str]) -> list[str]:
+    """File stems; where two stems clash, the paths relative to their common folder."""
+    stems = [os.path.splitext(os.path.basename(p))[0] for p in paths]
+    if len(set(stems)) == len(stems):
+        return stems
+    common = os.path.commonpath([os.path.abspath(p) for p in paths]) if paths else ""
+    names = [os.path.relpath(os.path.abspath(p), common) if stems.count(s) > 1 else s
+             for p, s in zip(paths, stems)]
+    if len(set(names)) != len(names):
+        names = [os.path.abspath(p) for p in paths]
+    return names
+
+
+def load_set(paths: Sequence[str], options: CurveOptions, asf: str | None = None,
+             on_error: Callable[[MocapError], None] | None = None,
+             reuse: CurveSet | None = None) -> CurveSet:
+    """Read ``paths`` (.amc with their ASF, .bvh) into a CurveSet, in the order given.
+
+    on_error: called with each file's MocapError, which is then left out; without it the first
+    error is raised.  reuse: a CurveSet (an index) whose entries are taken as they are when
+    their content key matches (no parsing).  All motions must share one channel layout.
+    """
+    from mocapgeo.io import load, load_skeleton
+
+    known = {} if reuse is None else {k: i for i, k in enumerate(reuse.keys)}
+    skeletons: dict[str, tuple[str, object]] = {}
+    kept, curves, shas, keys = [], [], [], []
+    layout = None
+    for p in paths:
+        try:
+            sha = file_sha256(p)
+            skel_path = _skeleton_file(p, asf)
+            if skel_path is not None and skel_path not in skeletons:
+                skeletons[skel_path] = (file_sha256(skel_path), load_skeleton(skel_path))
+            skel_sha, skel = skeletons[skel_path] if skel_path else ("", None)
+            key = content_key(sha, skel_sha, options)
+            if key in known:
+                curve = reuse.curves[known[key]]
+            else:
+                motion = load(p, asf=skel)
+                curve = motion_curve(motion, options)
+                if layout is None:
+                    layout = (p, motion.skeleton)
+                elif not motion.skeleton.same_layout(layout[1]):
+                    raise MocapError(f"its skeleton differs from {layout[0]}'s (joints or"
+                                     " channels); distances need one skeleton layout", p)
+            if curves and curve.shape != curves[0].shape:
+                raise MocapError(f"has {curve.shape[1]} angle channels, {kept[0]} has"
+                                 f" {curves[0].shape[1]}; distances need one skeleton layout", p)
+        except MocapError as e:
+            if on_error is None:
+                raise
+            on_error(e.with_path(p))
+            continue
+        kept.append(p)
+        curves.append(curve)
+        shas.append(sha)
+        keys.append(key)
+    if not kept:
+        raise MocapError("no motion could be read")
+    return CurveSet(tuple(_display_names(kept)), tuple(kept), tuple(shas), tuple(keys),
+                    np.stack(curves), options)
+
+
+# -- per-metric preparation --------------------------------------------------------------------
+
+def prepare(curves: np.ndarray, metric: str):
+    """Per-metric data of (N, M+1, n) curves, indexable by curve: what the pair functions read.
+
+    l2: the curves themselves (N, M+1, n); open: unit SRVs (N, M, n); closed: unit SRVs
+    projected onto the closed curves C^c (N, M, n); shape: a list of N
+    :class:`mocapgeo.manifold.reparam.Prepared` (projected SRV and its spectrum).
+    Each curve is prepared on its own (the result never depends on the set it is in).
+    Raises MocapError naming the index of a curve that cannot be prepared (e.g. no motion).
+    """
+    curves = np.asarray(curves, dtype=np.float64)
+    if metric == "l2":
+        return curves.copy()
+    from mocapgeo.manifold import closed
+    from mocapgeo.manifold import curves as mc
+
+    out = []
+    for i, c in enumerate(curves):
+        try:
+            q, _ = mc.normalize(mc.srv(c))
+            if metric in ("closed", "shape"):
+                q, info = closed.project(q, info=True)
+                if not info["residual"] <= CLOSURE_TOL:
+                    raise ValueError(f"projection onto closed curves did not converge"
+                                     f" (|G| = {info['residual']:.3g})")
+            if metric == "shape":
+                from mocapgeo.manifold import reparam
+
+                q = reparam.prepare(q, closed=True)
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as e:
+            raise MocapError(f"curve {i}: {e}") from None
+        out.append(q)
+    return out if metric == "shape" else np.stack(out)
+
+
+# -- the index file ----------------------------------------------------------------------------
+
+def save_index(cs: CurveSet, path: str) -> None:
+    """Write ``cs`` to an .npz (atomic, no pickle): names, paths, hashes, keys, curves, options."""
+    import io
+
+    from mocapgeo.io.atomic import write_bytes
+
+    buf = io.BytesIO()
+    np.savez_compressed(
+        buf, tag=np.array(INDEX_TAG), names=np.array(cs.names, dtype=str),
+        paths=np.array(cs.paths, dtype=str), sha256=np.array(cs.sha256, dtype=str),
+        keys=np.array(cs.keys, dtype=str), curves=cs.curves,
+        samples=np.array(cs.options.samples), channels=np.array(cs.options.channels),
+        root_weight=np.array(cs.options.root_weight),
+        heading_weight=np.array(cs.options.heading_weight))
+    write_bytes(path, buf.getvalue())
+
+
+def load_index(path: str) -> CurveSet:
+    """Read an index written by :func:`save_index` (MocapError if it is not one)."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if "tag" not in z.files or str(z["tag"]) != INDEX_TAG:
+                raise MocapError(f"not a mocapgeo index (expected {INDEX_TAG}; rebuild it with"
+                                 " 'mocapgeo index')", path)
+            options = CurveOptions(int(z["samples"]), str(z["channels"]),
+                                   float(z["root_weight"]), float(z["heading_weight"]))
+            return CurveSet(tuple(z["names"].tolist()), tuple(z["paths"].tolist()),
+                            tuple(z["sha256"].tolist()), tuple(z["keys"].tolist()),
+                            z["curves"], options)
+    except MocapError:
+        raise
+    except (OSError, ValueError, KeyError, EOFError) as e:
+        raise MocapError(f"cannot read the index: {e}", path) from None
+
+
+def is_index(path: str) -> bool:
+    return str(path).lower().endswith(".npz")
