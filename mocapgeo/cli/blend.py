@@ -6,7 +6,12 @@ import os
 
 import click
 
-from mocapgeo.cli.common import reporter, verbosity_options
+from mocapgeo.cli.common import (
+    asf_option,
+    motion_format_option,
+    reporter,
+    verbosity_options,
+)
 from mocapgeo.errors import MocapError
 
 SPACE_CHOICES = ["auto", "open", "closed", "shape"]
@@ -141,10 +146,8 @@ def _check_plot(path: str | None) -> None:
               help="Plain linear blend of the joint angles at equal normalized time (baseline).")
 @click.option("-o", "--output", help="Output file ('-' = stdout); with several -s a pattern "
               "holding {s}. Default: A_B_s0.50.bvh beside A.")
-@click.option("--format", "fmt", type=click.Choice(["bvh", "amc"]),
-              help="Output format (default: from the extension, else bvh).")
-@click.option("--asf", type=click.Path(dir_okay=False),
-              help="Skeleton for AMC inputs (default: the .asf beside each).")
+@motion_format_option
+@asf_option
 @click.option("--skeleton", "skeleton_choice",
               help="Skeleton written: a (default), b, or an .asf/.bvh file with the same joints.")
 @click.option("--fps", type=click.FloatRange(min=0, min_open=True),
@@ -245,10 +248,8 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
               help="open, closed or shape (as for blend); auto: shape if every take is "
                    "cyclic, else open.")
 @click.option("-o", "--output", required=True, help="Output file ('-' = stdout).")
-@click.option("--format", "fmt", type=click.Choice(["bvh", "amc"]),
-              help="Output format (default: from the extension, else bvh).")
-@click.option("--asf", type=click.Path(dir_okay=False),
-              help="Skeleton for AMC inputs (default: the .asf beside each).")
+@motion_format_option
+@asf_option
 @click.option("--fps", type=click.FloatRange(min=0, min_open=True),
               help="Output frame rate (default: the first input's).")
 @click.option("-M", "--samples", type=click.IntRange(min=4),

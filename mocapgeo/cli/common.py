@@ -123,3 +123,15 @@ def run_batch(paths: list[str], work: Callable[[str], None], rep: Reporter,
                 rep.note(f"  {f}")
         return 1
     return 0
+
+
+def asf_option(f):
+    """``--asf FILE``: the skeleton of AMC inputs (default: the .asf beside each AMC)."""
+    return click.option("--asf", type=click.Path(dir_okay=False),
+                        help="Skeleton for AMC inputs (default: the .asf beside each AMC).")(f)
+
+
+def motion_format_option(f):
+    """``--format bvh|amc`` -> ``fmt``: the output format (default: from the extension, else bvh)."""
+    return click.option("--format", "fmt", type=click.Choice(["bvh", "amc"], case_sensitive=False),
+                        help="Output format (default: from the output's extension, else bvh).")(f)

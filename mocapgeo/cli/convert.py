@@ -5,9 +5,11 @@ from __future__ import annotations
 import click
 
 from mocapgeo.cli.common import (
+    asf_option,
     expand_inputs,
     jobs_option,
     keep_going_option,
+    motion_format_option,
     n_jobs,
     reporter,
     run_batch,
@@ -74,10 +76,8 @@ def _convert_job(args) -> str | None:
 @click.argument("inputs", nargs=-1, required=True)
 @click.option("-o", "--output", required=True,
               help="Output file, '-' (stdout), a folder, or a pattern with {stem} / {name}.")
-@click.option("--format", "fmt", type=click.Choice(["bvh", "amc"], case_sensitive=False),
-              help="Output format (default: from the output's extension, else bvh).")
-@click.option("--asf", type=click.Path(dir_okay=False),
-              help="Skeleton for AMC inputs (default: the .asf beside each AMC).")
+@motion_format_option
+@asf_option
 @jobs_option
 @keep_going_option
 @verbosity_options

@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from mocapgeo.cli.common import (
+    asf_option,
     expand_inputs,
     keep_going_option,
     reporter,
@@ -58,8 +59,7 @@ def _text(d: dict, verbose: bool) -> str:
 @click.command(context_settings={"help_option_names": ["-h", "--help"]})
 @click.argument("inputs", nargs=-1, required=True)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON list, one object per file.")
-@click.option("--asf", type=click.Path(dir_okay=False),
-              help="Skeleton for AMC inputs (default: the .asf beside each AMC).")
+@asf_option
 @keep_going_option
 @verbosity_options
 def info(inputs, as_json, asf, keep_going, quiet, verbose):

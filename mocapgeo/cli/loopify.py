@@ -7,9 +7,11 @@ import os
 import click
 
 from mocapgeo.cli.common import (
+    asf_option,
     expand_inputs,
     jobs_option,
     keep_going_option,
+    motion_format_option,
     n_jobs,
     reporter,
     verbosity_options,
@@ -102,10 +104,8 @@ def _process_entry(args):
 @click.argument("inputs", nargs=-1, required=True)
 @click.option("-o", "--output", help="Output file ('-' = stdout); a folder for several inputs. "
               "Default: <input>_loop.bvh beside each input.")
-@click.option("--format", "fmt", type=click.Choice(["bvh", "amc"]),
-              help="Output format (default: from the output's extension, else bvh).")
-@click.option("--asf", type=click.Path(dir_okay=False),
-              help="Skeleton for AMC inputs (default: the .asf beside each).")
+@motion_format_option
+@asf_option
 @click.option("--start", help="First frame of the loop: a frame (120) or seconds (1.5s).")
 @click.option("--end", help="The frame the loop returns to (not written): frame or seconds.")
 @click.option("--cycles", type=click.IntRange(min=1),
