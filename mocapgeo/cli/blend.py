@@ -171,7 +171,7 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
           verbose):
     """Blend motion A into motion B along a geodesic of animation curves (paper Sec. 4.2).
 
-    A or B may be '-' (a BVH on stdin).
+    A or B may be '-' (stdin: BVH, or AMC with --asf).
     One output per -s.  Durations are interpolated and the output is resampled to A's frame
     time (or --fps); the root's speed and turning are blended and integrated, then fitted so
     feet on the ground do not slide.  closed and shape blends are loops of one gait cycle.

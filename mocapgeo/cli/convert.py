@@ -82,7 +82,7 @@ def _convert_job(args) -> str | None:
 @keep_going_option
 @verbosity_options
 def convert(inputs, output, fmt, asf, jobs, keep_going, quiet, verbose):
-    """Convert motion files (.amc with its .asf, .bvh; '-' = BVH on stdin) to BVH or AMC.
+    """Convert motion files (.amc with its .asf, .bvh; '-' = stdin: BVH, or AMC with --asf) to BVH or AMC.
 
     BVH output is the normalised form every BVH reader agrees on (root OFFSET 0 0 0 with
     3 position channels, 3 rotation channels per joint, an End Site on every leaf); ASF/AMC
