@@ -202,6 +202,27 @@ def test_shared_inner_matrix_gives_the_same_dp(seed, m, n, k):
                           reparam.dp_warp(pb.q, np.roll(pa.q, -k, axis=0)))
 
 
+@settings(deadline=None, max_examples=10)
+@given(seeds, st.integers(4, 60), dims, st.booleans())
+def test_objective_step_only_above_its_floor(seed, m, n, closed):
+    """The Gauss-Newton step written with a trial's cosine (floor below it) is bit for bit the
+    step computed on its own; at or below the floor the step buffer is left alone."""
+    b = SmoothCurve(seed, n, closed).srv(m)
+    g = SmoothCurve(seed + 1, n, closed).srv(m)
+    w, cum = reparam._velocities(g)
+    u = np.sort(np.random.default_rng(seed).uniform(0.0, m, m + 1))
+    if not closed:                                        # open: fixed end knots
+        u[0], u[-1] = 0.0, float(m)
+    fresh, trial = np.zeros(m + 1), np.zeros(m + 1)
+    f = _dp.warp_objective(b, w, cum, u, closed, True, fresh, -np.inf)
+    assert _dp.warp_objective(b, w, cum, u, closed, True, trial, f - 1e-9) == f
+    assert np.array_equal(trial, fresh)
+    untouched = np.full(m + 1, 7.0)
+    assert _dp.warp_objective(b, w, cum, u, closed, True, untouched, f) == f
+    assert np.all(untouched == 7.0)
+    assert _dp.warp_objective(b, w, cum, u, closed, False, untouched, -np.inf) == f
+
+
 # -- alignment and distances ------------------------------------------------------------------
 
 @settings(deadline=None, max_examples=12)

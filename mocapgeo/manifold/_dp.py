@@ -178,10 +178,11 @@ def positions(w, cum, u, periodic, pos, cell):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def warp_objective(b, w, cum, u, periodic, want_step, step):  # pragma: no cover - compiled
+def warp_objective(b, w, cum, u, periodic, want_step, step, floor):  # pragma: no cover
     """cos of the angle between unit b (K, n) and g's polyline resampled at knots u (K+1,).
 
-    With want_step, also writes into step (K+1,) a Gauss-Newton ascent step for the knots:
+    With want_step and a cos above floor (pass -inf for always; a trial step that does not
+    beat floor is rejected anyway), also writes into step (K+1,) a Gauss-Newton ascent step:
     the exact gradient of the cosine solved against the tridiagonal (cyclic when periodic)
     Gauss-Newton matrix of 1/2 |q~ - b|^2.  Open curves keep both end knots fixed.
     """
@@ -210,7 +211,7 @@ def warp_objective(b, w, cum, u, periodic, want_step, step):  # pragma: no cover
     if nrm == 0.0:
         return -1.0
     f = p / nrm
-    if not want_step:
+    if not want_step or f <= floor:
         return f
     grad = np.zeros(k + 1)
     diag = np.zeros(k + 1)
@@ -448,7 +449,8 @@ def _gauss_newton(b, w, cum, u, periodic, iterations, tol, max_move, gap,
     m = w.shape[0]
     k = u.shape[0] - 1
     step = np.zeros(k + 1)
-    f = warp_objective(b, w, cum, u, periodic, True, step)
+    trial = np.zeros(k + 1)        # the step at the accepted trial knots, computed with its cos
+    f = warp_objective(b, w, cum, u, periodic, True, step, -np.inf)
     scale = 1.0
     for _ in range(iterations):
         big = np.max(np.abs(step))
@@ -460,7 +462,7 @@ def _gauss_newton(b, w, cum, u, periodic, iterations, tol, max_move, gap,
         cand = u
         while limit >= min_scale:
             cand = _legal(u + limit * step, m, periodic, gap)
-            fc = warp_objective(b, w, cum, cand, periodic, False, step)
+            fc = warp_objective(b, w, cum, cand, periodic, True, trial, f)
             if fc > f:
                 improved = True
                 break
@@ -469,7 +471,8 @@ def _gauss_newton(b, w, cum, u, periodic, iterations, tol, max_move, gap,
             break
         gain = fc - f
         u = cand
-        f = warp_objective(b, w, cum, u, periodic, True, step)
+        f = fc
+        step, trial = trial, step
         scale = min(1.0, 2.0 * limit)
         if gain <= tol * (1.0 - f):
             break

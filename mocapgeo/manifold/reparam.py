@@ -218,7 +218,7 @@ def warp_cos(b: np.ndarray, g: np.ndarray, u: np.ndarray, periodic: bool) -> flo
     w, cum = _velocities(g)
     return _dp.warp_objective(np.ascontiguousarray(b), w, cum,
                               np.asarray(u, dtype=np.float64), periodic, False,
-                              np.empty(len(u)))
+                              np.empty(len(u)), -np.inf)
 
 
 # -- alignment and distances -----------------------------------------------------------------
