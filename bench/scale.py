@@ -28,6 +28,11 @@ import hashlib
 import math
 import os
 import sys
+
+# one BLAS thread per process, as the command line runs (mocapgeo.cli.main); before numpy loads,
+# so that the local pool and the Dask workers (which inherit it) compete on equal terms
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 import time
 
 import numpy as np
