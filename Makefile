@@ -10,7 +10,7 @@ OUT    ?= build/demo
 $(BIN)/mocapgeo: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev,plot,distributed,bench]'
+	$(BIN)/pip install --quiet -e '.[dev,plot,distributed]'
 	touch $@
 
 venv: $(BIN)/mocapgeo
@@ -29,6 +29,7 @@ lint: venv
 	$(BIN)/ruff check mocapgeo tests bench
 
 bench: venv
+	$(BIN)/pip install --quiet -e '.[bench]'
 	for b in bench/*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 paper: venv
