@@ -147,13 +147,12 @@ def _read_inputs(ctx, inputs, distance_args, rep):
 
 def _motions_matrix(paths, a, rep):
     """The distance matrix of motion files, computed as ``mocapgeo distance`` does."""
-    from mocapgeo.cli.common import n_jobs
-    from mocapgeo.cli.distance import _Progress
+    from mocapgeo.cli.common import Progress, n_jobs
     from mocapgeo.ops import distance as dist
 
     opts = dist.options(a["metric"], a["samples"], a["channels"], a["root_weight"],
                         a["heading_weight"])
-    with _Progress(rep, f"{a['metric']} pairs") as bar:
+    with Progress(rep, f"{a['metric']} pairs") as bar:
         return dist.distance_matrix(paths, opts, jobs=n_jobs(a["jobs"]), cache=a["cache_dir"],
                                     progress=bar, on_failure=rep.error, asf=a["asf"])
 

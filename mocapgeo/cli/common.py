@@ -135,3 +135,39 @@ def motion_format_option(f):
     """``--format bvh|amc`` -> ``fmt``: the output format (default: from the extension, else bvh)."""
     return click.option("--format", "fmt", type=click.Choice(["bvh", "amc"], case_sensitive=False),
                         help="Output format (default: from the output's extension, else bvh).")(f)
+
+
+class Progress:
+    """A rich progress bar on stderr (only on a terminal), fed with (done, total)."""
+
+    def __init__(self, rep, label: str):
+        self.rep, self.label, self.bar, self.task = rep, label, None, None
+
+    def __enter__(self):
+        if self.rep.progress_enabled():
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
+            from rich.progress import Progress as RichProgress
+
+            self.bar = RichProgress(TextColumn(self.label), BarColumn(), MofNCompleteColumn(),
+                                TimeElapsedColumn(), TimeRemainingColumn(),
+                                console=self.rep.console(), transient=True)
+            self.bar.start()
+        return self
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is None:
+            return
+        if self.task is None:
+            self.task = self.bar.add_task(self.label, total=total)
+        self.bar.update(self.task, completed=done, total=total)
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.stop()
+        return False

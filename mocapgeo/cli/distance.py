@@ -5,7 +5,13 @@ from __future__ import annotations
 
 import click
 
-from mocapgeo.cli.common import jobs_option, keep_going_option, reporter, verbosity_options
+from mocapgeo.cli.common import (
+    Progress,
+    jobs_option,
+    keep_going_option,
+    reporter,
+    verbosity_options,
+)
 
 METRIC_CHOICES = ("l2", "open", "closed", "shape")
 #: default --heading-weight of the SRV metrics (mocapgeo.ops.dataset.DEFAULT_HEADING_WEIGHT;
@@ -41,42 +47,6 @@ def distance_options(f):
     f = click.option("--cache", "cache_dir", type=click.Path(file_okay=False),
                      help="Keep finished pairs in this folder; reruns compute only new pairs.")(f)
     return jobs_option(f)
-
-
-class _Progress:
-    """A rich progress bar on stderr (only on a terminal), fed with (done, total)."""
-
-    def __init__(self, rep, label: str):
-        self.rep, self.label, self.bar, self.task = rep, label, None, None
-
-    def __enter__(self):
-        if self.rep.progress_enabled():
-            from rich.progress import (
-                BarColumn,
-                MofNCompleteColumn,
-                Progress,
-                TextColumn,
-                TimeElapsedColumn,
-                TimeRemainingColumn,
-            )
-
-            self.bar = Progress(TextColumn(self.label), BarColumn(), MofNCompleteColumn(),
-                                TimeElapsedColumn(), TimeRemainingColumn(),
-                                console=self.rep.console(), transient=True)
-            self.bar.start()
-        return self
-
-    def __call__(self, done: int, total: int) -> None:
-        if self.bar is None:
-            return
-        if self.task is None:
-            self.task = self.bar.add_task(self.label, total=total)
-        self.bar.update(self.task, completed=done, total=total)
-
-    def __exit__(self, *exc):
-        if self.bar is not None:
-            self.bar.stop()
-        return False
 
 
 def _scheduler_address(ctx, param, value):
@@ -130,7 +100,7 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, asf
     on_error = rep.error if keep_going else None
     workers = n_jobs(jobs)
     t0 = time.perf_counter()
-    with _Progress(rep, f"{metric} pairs") as bar:
+    with Progress(rep, f"{metric} pairs") as bar:
         if query:
             probe, names, values = dist.nearest(
                 query, paths, k, opts, jobs=workers, cache=cache_dir, progress=bar,
