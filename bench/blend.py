@@ -12,10 +12,21 @@ of:
 
 and the inputs' own loops.  Measures: foot skating (units/s; also with half and double the
 contact height, and with one floor for all foot points, the former rule), foot slide fraction,
-raw / low-passed / dimensionless jerk of all joints and of the foot points.  Ratios are
-against the worse input, against the linear blend in the same run and against the inputs
-interpolated geometrically (A^(1-s) B^s).  Speed: one blend of two 500-frame takes at
-M = 200 (open and shape), after compilation, single-threaded.
+raw / low-passed / dimensionless jerk of all joints and of the foot points, motion speed
+(mean |v - vbar|).  Ratios are against the worse input, against the linear blend in the same
+run and against the inputs interpolated geometrically (A^(1-s) B^s).
+
+Stages (issue 5: where does the geodesic pipeline add jerk?), on three pairs: B through A's
+grid and back (resampling); A and B each played at the blend's clock and duration (what the
+blend is made of: alignment warp and clock); the geodesic without path straightening (slerp
+of the projected ends), without the foot fit (geo-raw), without the detail split (the SRV
+geometry on the raw curves, as before issue 5), with the foot fit (geo); the
+registration-curve and the plain linear blend; and the jerk by frequency band, geodesic /
+registration linear, with and without the split.  Then a take blended with itself five
+frames later (what a linear mix does to jerk when the phases differ a little).
+
+Speed: one blend of two 500-frame takes at M = 200 (open and shape), after compilation,
+single-threaded, CPU time (time.process_time), with and without cutting the takes to loops.
 
     .venv/bin/python bench/blend.py [--quick]
 """
@@ -42,8 +53,21 @@ PAIRS = [("16_15", "16_35"), ("16_21", "16_45"), ("16_16", "16_36"), ("16_31", "
 #: measures printed per pair (see mocapgeo.ops.blendquality); the skating at half and double
 #: the contact height, and with the former single floor, checks that the contact detection
 #: does not decide the comparison
-METRICS = ("foot_skating", "skating_H/2", "skating_2H", "foot_skating_take_floor", "foot_slide", "jerk", "jerk_smooth",
-           "jerk_dimless", "foot_jerk_smooth", "foot_jerk_dimless")
+METRICS = ("foot_skating", "skating_H/2", "skating_2H", "foot_skating_take_floor", "foot_slide",
+           "jerk", "jerk_smooth", "jerk_dimless", "foot_jerk", "foot_jerk_smooth",
+           "foot_jerk_dimless", "motion_speed")
+#: the issue's criteria: geodesic below linear and within 1.1x the worse input
+CRITERIA = ("foot_skating", "jerk", "jerk_smooth", "jerk_dimless", "foot_jerk",
+            "foot_jerk_smooth", "foot_jerk_dimless")
+WORSE_INPUT_BOUND = 1.1
+#: pairs of the stage analysis, and its measures
+STAGE_PAIRS = [("16_15", "16_35"), ("16_21", "16_45"), ("16_11", "16_38")]
+STAGE_METRICS = ("jerk_smooth", "foot_jerk_smooth", "jerk_dimless", "motion_speed")
+#: band edges (Hz) of the jerk spectrum: the movement band and above (the measure's low-pass
+#: has half power near 8 Hz)
+BAND_EDGES = (0.0, 4.0, 8.0, 16.0, 60.0)
+#: frames by which the self-blend's second take is delayed
+SELF_SHIFT = 5
 S_VALUES = (0.25, 0.5, 0.75)
 #: guards the ratios against a zero measure
 TINY = 1e-300
@@ -100,6 +124,95 @@ def print_pair(t: dict, metric: str) -> tuple[float, float, float, float]:
             max(g / i for g, i in zip(geo, interp)), max(v / i for v, i in zip(lin, interp)))
 
 
+def stage_table(a_name: str, b_name: str) -> None:
+    """Print the stage measures of one pair (see the module docstring)."""
+    from mocapgeo import io
+    from mocapgeo.manifold import closed as cc
+    from mocapgeo.manifold import curves, sphere
+    from mocapgeo.ops import blend as bl
+    from mocapgeo.ops import blendquality as bq
+    from mocapgeo.ops import rootblend
+    from mocapgeo.skeleton.kinematics import world_positions
+
+    a, b = io.load(str(_path(a_name))), io.load(str(_path(b_name)))
+    ca, cb, _ = bl.prepare(a, b, "shape")
+    m = ca.n_frames
+    g = bl.geometry(ca, cb, "shape", m, S_VALUES)
+    gl = bl.geometry(ca, cb, "shape", m, S_VALUES, linear="aligned")
+    ft, sk = ca.motion.frame_time, ca.motion.skeleton
+    print(f"== stages {a_name} -> {b_name} (aligned distance {g.length:.3f} rad)")
+    print(f"  {'':<26}" + "".join(f"{k:>18}" for k in STAGE_METRICS))
+
+    def row(name, mo):
+        q = _quality(mo)
+        print(f"  {name:<26}" + "".join(f"{q[k]:18.5g}" for k in STAGE_METRICS))
+
+    loops = [c.motion.with_frames(c.motion.frames[:c.n_frames]) for c in (ca, cb)]
+    row("A", loops[0])
+    row("B", loops[1])
+    back, _ = bl.assemble(bl.resample_clip(cb, m), curves.sample_times(cb.n_frames, True),
+                          [cb, ca], (1.0, 0.0), [lambda x: x, lambda x: x],
+                          cb.motion.frame_time, sk, "B@M")
+    row(f"B through M={m} and back", back)
+    for s in S_VALUES:
+        n = bl.output_frames((1 - s) * ca.duration + s * cb.duration, ft, True)
+        w = (1 - s, s)
+
+        def play(curve, weights=w, n=n):
+            return bl.to_motion(curve, g, ca, cb, weights, ft, sk, n, "x")[0]
+
+        row(f"s={s:.2f} A at blend clock", play(g.srv_a.curve() + g.detail_a, (1.0, 0.0)))
+        row(f"s={s:.2f} B at blend clock", play(g.srv_b.curve() + g.detail_b, (0.0, 1.0)))
+        q = cc.project(sphere.slerp(g.srv_a.q, g.srv_b.q, s))
+        slerp = curves.SRVCurve(q, (1 - s) * g.srv_a.length + s * g.srv_b.length,
+                                (1 - s) * g.srv_a.start + s * g.srv_b.start, True).curve()
+        row(f"s={s:.2f} geo, slerp only", play(slerp + (1 - s) * g.detail_a + s * g.detail_b))
+        if s == 0.5:
+            saved = bl.DETAIL_SMOOTHING_S
+            bl.DETAIL_SMOOTHING_S = 0.0
+            g0 = bl.geometry(ca, cb, "shape", m, S_VALUES)
+            bl.DETAIL_SMOOTHING_S = saved
+            raw0 = bl.to_motion(bl.blend_curve(g0, s), g0, ca, cb, w, ft, sk, n, "x")[0]
+            row(f"s={s:.2f} geo-raw, no detail split", raw0)
+        raw = play(bl.blend_curve(g, s))
+        row(f"s={s:.2f} geo-raw", raw)
+        row(f"s={s:.2f} geo", rootblend.fit_to_feet(raw, bl.fit_strength(s)))
+        lin_reg = bl.to_motion(bl.blend_curve(gl, s, True), gl, ca, cb, w, ft, sk, n, "x")[0]
+        row(f"s={s:.2f} lin-reg", lin_reg)
+        row(f"s={s:.2f} linear", bl.blend_clips(ca, cb, [s], space="shape",
+                                                linear=True).motions[0])
+        if s == 0.5:
+            bands = [bq.jerk_bands(world_positions(mo, end_sites=False), ft, BAND_EDGES)
+                     for mo in (raw0, raw, lin_reg)]
+            for name, x in (("no split", bands[0]), ("split", bands[1])):
+                print(f"  s={s:.2f} jerk by band (Hz), geo-raw ({name}) / lin-reg: "
+                      + "  ".join(f"{lo:g}-{hi:g}: {a_ / b_:.2f}" for lo, hi, a_, b_ in
+                                  zip(BAND_EDGES[:-1], BAND_EDGES[1:], x, bands[2])))
+            print(f"  aligned distance: {g0.length:.3f} rad raw (1/cos(theta/2) = "
+                  f"{1 / np.cos(g0.length / 2):.2f}), {g.length:.3f} rad split "
+                  f"({1 / np.cos(g.length / 2):.2f})")
+
+
+def self_blend() -> None:
+    """16_15's loop blended at s = 0.5 with the same take's loop ``SELF_SHIFT`` frames later."""
+    from mocapgeo import io
+    from mocapgeo.ops import blend as bl
+
+    a = io.load(str(_path("16_15")))
+    _, _, cut = bl.prepare(a, a, "shape", cycles=(1, 1))
+    w0, w1 = cut["a"]["window"]
+    ca, cb, _ = bl.prepare(a, a, "shape", windows=((w0, w1), (w0 + SELF_SHIFT, w1 + SELF_SHIFT)))
+    rows = {"A": ca.motion.with_frames(ca.motion.frames[:ca.n_frames]),
+            f"A {SELF_SHIFT} frames later": cb.motion.with_frames(cb.motion.frames[:cb.n_frames]),
+            "geo s=0.5": bl.blend_clips(ca, cb, [0.5], space="shape").motions[0],
+            "linear s=0.5": bl.blend_clips(ca, cb, [0.5], space="shape", linear=True).motions[0]}
+    print(f"== 16_15 blended with itself {SELF_SHIFT} frames later (window {w0}..{w1})")
+    for name, mo in rows.items():
+        q = _quality(mo)
+        print(f"  {name:<22}" + "".join(f"{k} {q[k]:9.4g}  " for k in
+                                         ("foot_skating", *STAGE_METRICS)))
+
+
 def speed(quick: bool) -> None:
     from mocapgeo import io
     from mocapgeo.ops import blend as bl
@@ -112,15 +225,16 @@ def speed(quick: bool) -> None:
     for space in ("open", "shape"):
         ca, cb, _ = bl.prepare(a, b, space)
         bl.blend_clips(ca, cb, [0.5], space=space, samples=200)     # compile / warm up
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for _ in range(reps):
             bl.blend_clips(ca, cb, [0.5], space=space, samples=200)
-        dt = (time.perf_counter() - t0) / reps
-        t0 = time.perf_counter()
-        bl.prepare(a, b, space)
-        dp = time.perf_counter() - t0
-        print(f"  {space:<6} blend of two 500-frame takes at M = 200: {dt * 1000:7.1f} ms "
-              f"(+ {dp * 1000:6.1f} ms to cut the takes to loops)   target <= 1000 ms")
+        dt = (time.process_time() - t0) / reps
+        t0 = time.process_time()
+        for _ in range(reps):
+            bl.blend(a, b, [0.5], space=space, samples=200)
+        full = (time.process_time() - t0) / reps
+        print(f"  {space:<6} blend of two 500-frame takes at M = 200: {dt * 1000:7.1f} ms CPU; "
+              f"with cutting the takes to loops {full * 1000:7.1f} ms   target <= 1000 ms")
 
 
 def main(argv: list[str]) -> int:
@@ -151,6 +265,16 @@ def main(argv: list[str]) -> int:
               f"{int((col[:, 1] <= 1.1).sum())}/{len(col)})  interp: geo "
               f"{col[:, 2].min():.2f}..{col[:, 2].max():.2f}, linear "
               f"{col[:, 3].min():.2f}..{col[:, 3].max():.2f}")
+    print("== the issue's criteria: geodesic below linear (mean over s), geodesic within "
+          f"{WORSE_INPUT_BOUND}x the worse input (max over s)")
+    for m in CRITERIA:
+        col = np.array([rows[m] for _, _, rows in summary])
+        print(f"  {m:<18} below linear {int((col[:, 0] < 1).sum())}/{len(col)}   within "
+              f"{WORSE_INPUT_BOUND}x worse input {int((col[:, 1] <= WORSE_INPUT_BOUND).sum())}"
+              f"/{len(col)} (max {col[:, 1].max():.2f})")
+    for a_name, b_name in (STAGE_PAIRS if SUBJECT16.is_dir() and not quick else pairs[:1]):
+        stage_table(a_name, b_name)
+    self_blend()
     print("== speed (one core)")
     speed(quick)
     return 0

@@ -2,8 +2,11 @@
 distances (open, and closed over all start points), numba compile times.
 
 Every ratio is measured in the same run against (a) fdasrsf where it runs (import guarded;
-it crashes or is 2-D only for some operations: reported, not hidden) and (b) a plain numpy
-reference written the textbook way (explicit normal basis, loops over coordinates).
+it crashes or is 2-D only for some operations: reported, not hidden), (b) a plain numpy
+reference written the textbook way (explicit normal basis, loops over coordinates) and,
+for the elastic distances and their accuracy, (c) the session-1 alignment code, frozen in
+bench/baseline/ (polyline action), timed alternately
+with the current code in CPU time.
 Data: subject-16 whole takes (n = 62: 59 rotation channels + root translation / 10) resampled
 to M = 100, 200, 400, and synthetic smooth curves for the growth in n (8, 32, 62, 120).
 
@@ -19,6 +22,7 @@ import sys
 import tempfile
 import time
 import warnings
+from functools import partial
 
 #: one core, as the targets say (and multithreaded BLAS on small matrices of a busy machine
 #: is slower than one thread); set before numpy is imported, inherited by the subprocesses
@@ -153,7 +157,9 @@ def row(what: str, ours: float, baselines: dict[str, float | str | None]):
     cells = [f"{what:38s} {ours * 1e3:9.3f} ms"]
     for name, base in baselines.items():
         if isinstance(base, float):
-            cells.append(f"{name} {base * 1e3:9.1f} ms (x{base / ours:7.0f})")
+            ratio = base / ours
+            cells.append(f"{name} {base * 1e3:9.1f} ms (x{ratio:7.0f})" if ratio >= 10 else
+                         f"{name} {base * 1e3:9.2f} ms (x{ratio:7.2f})")
         elif base:
             cells.append(f"{name} {base}")
     print("  ".join(cells), flush=True)
@@ -230,34 +236,146 @@ def bench_growth_in_n(m, ns):
           f"geodesic t ~ n^{exponent(ns, tg):.2f}")
 
 
+#: subject-16 pairs (walks, runs, jumps, turns) for the elastic distances; the samples' three
+#: pairs when the shared data is absent
+DISTANCE_PAIRS = [("16_15", "16_35"), ("16_01", "16_15"), ("16_11", "16_40"),
+                  ("16_20", "16_31"), ("16_02", "16_57"), ("16_08", "16_45"),
+                  ("16_24", "16_29"), ("16_33", "16_52")]
+SAMPLE_PAIRS = [("16_15", "16_35"), ("16_01", "16_15"), ("16_01", "16_35")]
+#: repeats of each interleaved old/new timing (the minimum CPU time counts)
+AB_REPEATS = 3
+#: smooth test curves for the accuracy d(c, c o gamma): count, Fourier modes (amplitude 1/f^3)
+ACCURACY_CURVES = 12
+ACCURACY_MODES = 3
+
+
+def ab_timed(old, new, repeats: int = AB_REPEATS) -> tuple[float, float]:
+    """Minimum CPU seconds of old() and new(), run alternately (one warm-up call each)."""
+    old(), new()
+    t_old = t_new = np.inf
+    for _ in range(repeats):
+        t0 = time.process_time()
+        old()
+        t1 = time.process_time()
+        new()
+        t2 = time.process_time()
+        t_old, t_new = min(t_old, t1 - t0), min(t_new, t2 - t1)
+    return t_old, t_new
+
+
+def smooth_curve(seed: int, m: int, closed: bool, gamma=None):
+    """Unit SRV (m, n) of a random smooth curve c o gamma (n = 2..120), sampled on m segments
+    (projected onto C^c when closed)."""
+    from mocapgeo.manifold import closed as closed_mod
+    from mocapgeo.manifold import curves
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 121))
+    f = np.arange(1, ACCURACY_MODES + 1)
+    coef = rng.normal(size=(ACCURACY_MODES, 2, n)) / (f ** 3.0)[:, None, None]
+    drift = np.zeros(n) if closed else rng.normal(size=n)
+    t = curves.sample_times(m if closed else m + 1, closed)
+    t = t if gamma is None else gamma(t)
+    c = t[:, None] * drift
+    for k in range(ACCURACY_MODES):
+        w = 2 * np.pi * (k + 1) * t[:, None]
+        c = c + np.cos(w) * coef[k, 0] + np.sin(w) * coef[k, 1]
+    q = curves.to_srv(c, closed).q
+    return closed_mod.project(q) if closed else q
+
+
+def baseline():
+    """The frozen session-1 alignment module (bench/baseline/, not run by `make bench`)."""
+    folder = os.path.join(ROOT, "bench", "baseline")
+    if folder not in sys.path:
+        sys.path.insert(0, folder)
+    import baseline_reparam
+
+    return baseline_reparam
+
+
+def bench_accuracy(ms):
+    from mocapgeo.manifold import reparam
+
+    old = baseline()
+
+    print("\n== accuracy: d(c, c o gamma) (rad) for smooth random curves, warps "
+          "t + a sin(pi t) / pi (|a| <= 0.6) and, closed, any start point")
+    for closed in (False, True):
+        for m in ms:
+            rng = np.random.default_rng(2026)
+            d_old, d_new = [], []
+            for _ in range(ACCURACY_CURVES):
+                seed, a, s = int(rng.integers(2 ** 31)), rng.uniform(-0.6, 0.6), rng.uniform()
+                if closed:
+                    def gamma(t, a=a, s=s):
+                        return s + t + a * np.sin(2 * np.pi * t) / (2 * np.pi)
+                else:
+                    def gamma(t, a=a):
+                        return t + a * np.sin(np.pi * t) / np.pi
+                b, g = smooth_curve(seed, m, closed), smooth_curve(seed, m, closed, gamma)
+                d_old.append(old.distance(b, g, closed=closed))
+                d_new.append(reparam.distance(b, g, closed=closed))
+            print(f"  {'closed' if closed else 'open  '} M = {m:4d}: session 1 mean "
+                  f"{np.mean(d_old):.1e} max {np.max(d_old):.1e}   now mean {np.mean(d_new):.1e}"
+                  f" max {np.max(d_new):.1e}", flush=True)
+
+
 def bench_distances(ms, fd, quick):
-    try:
-        from mocapgeo.manifold import reparam
-    except ImportError:
-        print("\n== elastic distances: mocapgeo.manifold.reparam is missing, skipped")
-        return
-    print("\n== elastic distances (walk 16_15 vs run 16_35, n = 62)")
+    from mocapgeo.manifold import reparam
+
+    old = baseline()
+
+    pairs = DISTANCE_PAIRS if os.path.isdir(SUBJECT16) else SAMPLE_PAIRS
+    if quick:
+        pairs = pairs[:3]
+    names = sorted({x for pair in pairs for x in pair})
+    print(f"\n== elastic distances, symmetric (pair_distance on prepared curves), mean of "
+          f"{len(pairs)} subject-16 pairs, n = 62; CPU time, session-1 code (bench/baseline/) "
+          f"interleaved")
     for closed in (False, True):
         what = "closed, all start points" if closed else "open"
         times = []
         for m in ms:
-            a, b = take_curves(["16_15", "16_35"], m)
-            d = reparam.distance(a, b, closed=closed)
-            ours = timed(reparam.distance, a, b, closed=closed)
+            srvs = dict(zip(names, take_curves(names, m)))
+            t_old, t_new, change = [], [], []
+            for x, y in pairs:
+                pn = reparam.prepare(srvs[x], closed), reparam.prepare(srvs[y], closed)
+                po = old.prepare(srvs[x], closed), old.prepare(srvs[y], closed)
+                to, tn = ab_timed(partial(old.pair_distance, *po),
+                                  partial(reparam.pair_distance, *pn))
+                t_old.append(to)
+                t_new.append(tn)
+                change.append(reparam.pair_distance(*pn) - old.pair_distance(*po))
+            ours = float(np.mean(t_new))
             times.append(ours)
-            base = {}
+            base = {"session 1": float(np.mean(t_old))}
             if fd is not None and m == ms[0] and not (closed and quick):
                 cf, _ = fd
-                ca, cb = curve_of(a), curve_of(b)
-                base["fdasrsf"] = try_call(cf.elastic_distance_curve, ca, cb,
-                                             closed=int(closed), rotation=False)
-            row(f"{what:24s} M = {m:4d}  d = {d:.4f}", ours, base)
-            one_way = timed(reparam.align, a, b, closed=closed)
-            print(f"  {'':24s} one way (align): {one_way * 1e3:.2f} ms")
+                a, b = srvs[pairs[0][0]], srvs[pairs[0][1]]
+                base["fdasrsf"] = try_call(cf.elastic_distance_curve, curve_of(a), curve_of(b),
+                                           closed=int(closed), rotation=False)
+            row(f"{what:24s} M = {m:4d}", ours, base)
+            print(f"  {'':24s} distance now - session 1: mean {np.mean(change):+.1e}, "
+                  f"max |.| {np.max(np.abs(change)):.1e}", flush=True)
             if m == ms[0]:
                 check("closed distance" if closed else "open distance", ours)
         if len(ms) > 1:
             print(f"  growth in M ({what}): t ~ M^{exponent(ms, times):.2f}")
+
+
+def bench_distance_growth_in_n(m, ns):
+    from mocapgeo.manifold import reparam
+
+    print(f"\n== elastic distances, growth in n (synthetic, M = {m}, CPU time)")
+    for closed in (False, True):
+        ts = []
+        for n in ns:
+            pa, pb = (reparam.prepare(synthetic(s, m, n), closed) for s in (5, 6))
+            ts.append(ab_timed(partial(int), partial(reparam.pair_distance, pa, pb))[1])
+            print(f"  {'closed' if closed else 'open  '} n = {n:4d}: {ts[-1] * 1e3:8.2f} ms",
+                  flush=True)
+        print(f"  growth in n ({'closed' if closed else 'open'}): t ~ n^{exponent(ns, ts):.2f}")
 
 
 def bench_numba():
@@ -306,6 +424,8 @@ def main() -> int:
     bench_geodesic(ms, fd)
     bench_growth_in_n(100, ns)
     bench_distances(ms, fd, args.quick)
+    bench_distance_growth_in_n(100, ns)
+    bench_accuracy([100] if args.quick else [50, 100, 200])
     if not args.quick:
         bench_numba()
     print("\ntargets at M = 100:", "all met" if not MISSED else "missed: " + "; ".join(MISSED))

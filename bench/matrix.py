@@ -53,7 +53,7 @@ def per_pair(metric: str, samples: list[int], n_pairs: int) -> list[tuple[int, f
     out = []
     for m in samples:
         cs = load(m)
-        prepared = dataset.prepare(cs.curves, metric)
+        prepared = dataset.prepare(cs.curves, metric, cs.options.route_weight)
         iu, ju = np.triu_indices(len(cs), 1)
         pairs = np.stack([iu, ju], 1)[:n_pairs]
         dist.pair_block(prepared, pairs[:1], metric)  # compile / warm up

@@ -39,6 +39,9 @@ BASELINE = "l2"
 BAR = {"ari": 0.90, "purity": 0.95, "nn1": 1.0, "fine_nn1": 0.90}
 #: the two panels of the figure
 FIGURE_METRICS = ("l2", "shape")
+#: the curve options printed under the table
+CURVE_KEYS = ("samples", "channels", "features", "root_weight", "heading_weight",
+              "route_weight")
 
 
 def parse_args(argv):
@@ -53,6 +56,8 @@ def parse_args(argv):
     p.add_argument("--root-weight", type=float, default=None, help="distance --root-weight")
     p.add_argument("--heading-weight", type=float, default=None,
                    help="distance --heading-weight")
+    p.add_argument("--route-weight", type=float, default=None, help="distance --route-weight")
+    p.add_argument("--features", default=None, help="distance --features (euler, rotvec)")
     p.add_argument("--check", action="store_true", help="exit 1 if the bar is not met")
     return p.parse_args(argv)
 
@@ -164,13 +169,14 @@ def main(argv=None) -> int:
     fine = read_labels(read_text(str(LABELS / "subject16_fine.tsv")))
     print(f"subject 16: {len(paths)} motions, metrics {', '.join(metrics)}", file=sys.stderr)
     curve = {"samples": args.samples, "channels": args.channels, "root_weight": args.root_weight,
-             "heading_weight": args.heading_weight}
+             "heading_weight": args.heading_weight, "route_weight": args.route_weight,
+             "features": args.features}
     found, seconds = matrices(paths, metrics, curve, args.jobs, args.cache, args.out)
     rows = evaluate(found, coarse, fine)
     text = table(rows, len(set(fine.values())))
     text += "\nCurves: " + "; ".join(
         f"{m}: " + ", ".join(f"{k} {v}" for k, v in sorted(dm.options.items())
-                             if k in ("samples", "channels", "root_weight", "heading_weight"))
+                             if k in CURVE_KEYS)
         for m, dm in found.items()) + ".\n"
     text += "\nWall time per matrix (this run, cached pairs are free): " + ", ".join(
         f"{m} {s:.1f} s" for m, s in seconds.items()) + "\n"

@@ -131,10 +131,12 @@ def test_curve_ends_exact_and_distance_linear(walk, run, shape_clips, space):
     s_values = [0.25, 0.5, 0.75]
     m = 60
     g = bl.geometry(ca, cb, space, m, s_values)
-    assert np.abs(bl.blend_curve(g, 0.0) - g.srv_a.curve()).max() < 1e-9
-    assert np.abs(bl.blend_curve(g, 1.0) - g.srv_b.curve()).max() < 1e-9
+    # each end = its smooth part's geodesic end + its detail (B's at its aligned times)
+    assert np.abs(bl.blend_curve(g, 0.0) - (g.srv_a.curve() + g.detail_a)).max() < 1e-9
+    assert np.abs(bl.blend_curve(g, 1.0) - (g.srv_b.curve() + g.detail_b)).max() < 1e-9
     if space == "open":
-        assert np.abs(g.srv_a.curve() - g.ca).max() < 1e-9
+        assert np.abs(g.srv_a.curve() + g.detail_a - g.ca).max() < 1e-9
+        assert np.abs(g.srv_b.curve() + g.detail_b - g.cb).max() < 1e-9
         for s in s_values:
             q = sphere.slerp(g.srv_a.q, g.srv_b.q, s)
             assert abs(float(sphere.distance(g.srv_a.q, q)) - s * g.length) <= 1e-3 * g.length
@@ -234,7 +236,9 @@ def test_shape_blend_skates_no_more_than_the_inputs(shape_clips):
     assert max(geo_sk) <= 1.1 * worst
     # smoothness that does not reward moving less: within 1.1 x the rougher input (0.76 here)
     qa, qb = quality.quality(ca.motion), quality.quality(cb.motion)
-    for key in ("jerk_dimless", "foot_jerk_dimless"):
+    # and, since the detail split (issue 5), the low-passed jerk too (0.81, feet 0.95 here;
+    # 0.96 and 1.16 without the split)
+    for key in ("jerk_dimless", "foot_jerk_dimless", "jerk_smooth", "foot_jerk_smooth"):
         rough = max(qa[key], qb[key])
         assert max(quality.quality(m)[key] for m in res.motions) <= 1.1 * rough, key
 
@@ -256,6 +260,102 @@ def test_shared_walk_run_pair_skating():
     assert q_geo["jerk_dimless"] <= 1.1 * dj_worst
     assert q_geo["jerk_dimless"] < q_lin["jerk_dimless"]
     assert q_geo["foot_slide"] < q_lin["foot_slide"]
+    q_a, q_b = quality.quality(ca.motion), quality.quality(cb.motion)
+    for key in ("jerk_smooth", "foot_jerk_smooth"):
+        assert q_geo[key] <= 1.1 * max(q_a[key], q_b[key]), key
+
+
+# -- where jerk comes from (issue 5) ------------------------------------------------------------
+
+def test_detail_split_adds_up_and_keeps_loops():
+    rng = np.random.default_rng(5)
+    t = np.arange(180) / 180
+    clean = np.stack([np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)], axis=1)
+    c = clean + 0.01 * rng.standard_normal(clean.shape)
+    for closed in (True, False):
+        smooth, detail = bl.split_detail(c, closed, 2.0)
+        assert np.abs(smooth + detail - c).max() < 1e-15
+        # the low-pass keeps the movement and takes the noise
+        assert 0.007 < detail.std() < 0.011
+        inner = slice(None) if closed else slice(8, -8)
+        assert np.abs(smooth - clean)[inner].max() < 0.015
+    smooth, _ = bl.split_detail(c, True, 2.0)
+    # periodic for loops: the seam step is like the steps inside
+    assert np.abs(smooth[0] - smooth[-1]).max() < 2 * np.abs(np.diff(smooth, axis=0)).max()
+
+
+@settings(deadline=None, max_examples=30)
+@given(st.integers(8, 60), st.integers(1, 4), st.floats(0.0, 4.0), st.integers(0, 59),
+       st.integers(0, 2 ** 31))
+def test_detail_split_is_exact_and_start_free_on_loops(n, dims, sigma, roll, seed):
+    c = np.random.default_rng(seed).standard_normal((n, dims))
+    for closed in (True, False):
+        smooth, detail = bl.split_detail(c, closed, sigma)
+        assert np.abs(smooth + detail - c).max() < 1e-12
+    # a loop's split does not depend on where the loop starts
+    k = roll % n
+    smooth, _ = bl.split_detail(c, True, sigma)
+    rolled, _ = bl.split_detail(np.roll(c, -k, axis=0), True, sigma)
+    assert np.abs(rolled - np.roll(smooth, -k, axis=0)).max() < 1e-12
+
+
+def _at_clock(g, ca, cb, s):
+    """(geo-raw, A at the blend's clock, B at the blend's clock, registration linear)."""
+    ft, sk = ca.motion.frame_time, ca.motion.skeleton
+    n = bl.output_frames((1 - s) * ca.duration + s * cb.duration, ft, True)
+    w = (1 - s, s)
+    geo = bl.to_motion(bl.blend_curve(g, s), g, ca, cb, w, ft, sk, n, "g")[0]
+    end_a = bl.to_motion(g.srv_a.curve() + g.detail_a, g, ca, cb, (1.0, 0.0), ft, sk, n, "a")[0]
+    end_b = bl.to_motion(g.srv_b.curve() + g.detail_b, g, ca, cb, (0.0, 1.0), ft, sk, n, "b")[0]
+    return geo, end_a, end_b
+
+
+def test_geodesic_jerk_stays_within_its_ends_at_the_blend_clock(shape_clips):
+    # the blend is made of A and B played at its clock and duration; the geodesic between
+    # them must not add jerk of its own (without the detail split it added 1.2x at s = 0.5)
+    ca, cb, _ = shape_clips
+    s_values = (0.25, 0.5, 0.75)
+    g = bl.geometry(ca, cb, "shape", ca.n_frames, s_values)
+    for s in s_values:
+        q = [quality.quality(m) for m in _at_clock(g, ca, cb, s)]
+        for key in ("jerk_smooth", "foot_jerk_smooth"):
+            assert q[0][key] <= 1.1 * max(q[1][key], q[2][key]), (s, key)
+
+
+def test_geodesic_adds_no_high_frequencies(shape_clips):
+    # against the registration-curve linear mix (same alignment, same clock), the geodesic's
+    # jerk above 8 Hz is no larger (it was 1.30-1.35x without the detail split)
+    ca, cb, _ = shape_clips
+    g = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5])
+    gl = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5], linear="aligned")
+    geo = _at_clock(g, ca, cb, 0.5)[0]
+    ft, sk = ca.motion.frame_time, ca.motion.skeleton
+    lin = bl.to_motion(bl.blend_curve(gl, 0.5, True), gl, ca, cb, (0.5, 0.5), ft, sk,
+                       geo.n_frames, "l")[0]
+    edges = (0.0, 8.0, 16.0, 1e9)
+    bands = [quality.jerk_bands(world_positions(m, end_sites=False), ft, edges)
+             for m in (geo, lin)]
+    ratio = bands[0] / bands[1]
+    assert np.all(ratio[1:] <= 1.1), ratio
+    # Parseval: the bands add up to the spectral RMS jerk of the whole loop
+    total = quality.jerk_bands(world_positions(geo, end_sites=False), ft, (0.0, 1e9))[0]
+    assert np.isclose(np.sqrt(np.sum(bands[0] ** 2)), total, rtol=1e-9)
+
+
+def test_linear_blend_of_a_take_with_itself_shifted_is_a_low_pass(walk):
+    # a take blended with itself 5 frames later: the geodesic gives the take back (jerk within
+    # 5 %), the linear blend averages the two phases, a two-tap low-pass, and so scores 0.64x
+    # the raw and the dimensionless jerk: less jerk than the linear blend is no test of a
+    # blend that keeps its inputs' movement
+    _, _, cut = bl.prepare(walk, walk, "shape", cycles=(1, 1))
+    w0, w1 = cut["a"]["window"]
+    ca, cb, _ = bl.prepare(walk, walk, "shape", windows=((w0, w1), (w0 + 5, w1 + 5)))
+    qa = quality.quality(ca.motion.with_frames(ca.motion.frames[:ca.n_frames]))
+    geo = quality.quality(bl.blend_clips(ca, cb, [0.5], space="shape").motions[0])
+    lin = quality.quality(bl.blend_clips(ca, cb, [0.5], space="shape", linear=True).motions[0])
+    for key in ("jerk_smooth", "jerk_dimless"):
+        assert abs(geo[key] / qa[key] - 1.0) < 0.05, key
+        assert lin[key] < 0.8 * qa[key], key
 
 
 def _scaled(motion: Motion, k: float) -> Motion:

@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from conftest import ROOT, SAMPLES, SUBJECT16, needs_shared
 
 from mocapgeo.ops import matrix_io
@@ -113,27 +114,30 @@ def test_matrix_from_stdin_reads_back():
     assert "16_35" in p.stdout, p.stderr
 
 
-def test_heading_weight_option_reaches_the_curves_the_index_and_cluster(tmp_path):
+@pytest.mark.parametrize("option,default,other", [("--heading-weight", 5.0, 0.0),
+                                                   ("--route-weight", 0.25, 0.0)])
+def test_weight_options_reach_the_curves_the_index_and_cluster(tmp_path, option, default, other):
+    key = option[2:].replace("-", "_")
     base = ("--metric", "open", "-M", "40")
-    default = run("distance", *SAMPLE_FILES, *base, "--format", "json")
-    off = run("distance", *SAMPLE_FILES, *base, "--heading-weight", "0", "--format", "json")
-    assert default.returncode == off.returncode == 0, default.stderr + off.stderr
-    assert json.loads(default.stdout)["options"]["heading_weight"] == 5.0
-    assert json.loads(off.stdout)["options"]["heading_weight"] == 0.0
-    assert json.loads(default.stdout)["matrix"] != json.loads(off.stdout)["matrix"]
+    given = run("distance", *SAMPLE_FILES, *base, "--format", "json")
+    changed = run("distance", *SAMPLE_FILES, *base, option, f"{other:g}", "--format", "json")
+    assert given.returncode == changed.returncode == 0, given.stderr + changed.stderr
+    assert json.loads(given.stdout)["options"][key] == default
+    assert json.loads(changed.stdout)["options"][key] == other
+    assert json.loads(given.stdout)["matrix"] != json.loads(changed.stdout)["matrix"]
     db = tmp_path / "db.npz"
-    assert run("index", *SAMPLE_FILES, "-M", "40", "--heading-weight", "0", "-o", db).returncode == 0
-    via = run("distance", db, *base, "--heading-weight", "0", "--format", "json")
-    assert via.stdout == off.stdout
+    assert run("index", *SAMPLE_FILES, "-M", "40", option, f"{other:g}", "-o", db).returncode == 0
+    via = run("distance", db, *base, option, f"{other:g}", "--format", "json")
+    assert via.stdout == changed.stdout
     refused = run("distance", db, *base)
-    assert refused.returncode == 1 and "--heading-weight 0" in refused.stderr
-    assert run("distance", *SAMPLE_FILES, "--heading-weight", "-1").returncode == 2
+    assert refused.returncode == 1 and f"{option} {other:g}" in refused.stderr
+    assert run("distance", *SAMPLE_FILES, option, "-1").returncode == 2
+
     def cophenetic(*args, stdin=None):
         r = run("cluster", *args, "-k", "2", "--format", "json", stdin=stdin)
         assert r.returncode == 0, r.stderr
         return json.loads(r.stdout)["cophenetic_correlation"]
 
-    piped = cophenetic("-", stdin=run("distance", *SAMPLE_FILES, *base, "--heading-weight",
-                                      "2").stdout)
-    assert cophenetic(*SAMPLE_FILES, *base, "--heading-weight", "2") == piped
+    piped = cophenetic("-", stdin=run("distance", *SAMPLE_FILES, *base, option, "2").stdout)
+    assert cophenetic(*SAMPLE_FILES, *base, option, "2") == piped
     assert cophenetic(*SAMPLE_FILES, *base) != piped

@@ -30,7 +30,7 @@ def synthetic_set(n_curves=6, m=M, n=7, seed=0) -> CurveSet:
     names = tuple(f"m{i:02d}" for i in range(n_curves))
     keys = tuple(f"{(i * 7919) % 97:064x}" for i in range(n_curves))
     return CurveSet(names, tuple(n + ".amc" for n in names), ("",) * n_curves, keys, curves,
-                    CurveOptions(m))
+                    CurveOptions(m, route_weight=0))
 
 
 # -- matrix files ------------------------------------------------------------------------------

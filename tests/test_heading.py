@@ -90,8 +90,8 @@ def test_heading_of_an_asf_root_turning_about_y():
 
 def test_heading_column_is_the_weighted_resampled_heading():
     m = sample("16_15")
-    plain = dataset.motion_curve(m, CurveOptions(30, heading_weight=0))
-    with_h = dataset.motion_curve(m, CurveOptions(30, heading_weight=7.0))
+    plain = dataset.motion_curve(m, CurveOptions(30, heading_weight=0, route_weight=0))
+    with_h = dataset.motion_curve(m, CurveOptions(30, heading_weight=7.0, route_weight=0))
     assert with_h.shape == (31, plain.shape[1] + 1)
     assert np.array_equal(with_h[:, :-1], plain)
     assert np.allclose(with_h[:, -1], 7.0 * resample(dataset.heading(m)[:, None], 30)[:, 0],
@@ -112,9 +112,10 @@ def test_heading_weight_is_part_of_every_key_and_checked():
 
 
 def test_cli_default_agrees_with_the_library():
-    from mocapgeo.cli.distance import HEADING_DEFAULT
+    from mocapgeo.cli.distance import HEADING_DEFAULT, ROUTE_DEFAULT
 
     assert HEADING_DEFAULT == dataset.DEFAULT_HEADING_WEIGHT
+    assert ROUTE_DEFAULT == dataset.DEFAULT_ROUTE_WEIGHT
 
 
 def test_index_keeps_the_heading_weight_and_refuses_another(tmp_path):

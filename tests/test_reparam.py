@@ -11,14 +11,19 @@ from hypothesis import strategies as st
 from mocapgeo.manifold import _dp, curves, reparam, sphere
 from mocapgeo.manifold import closed as cc
 
-#: the accuracy the issue asks of d(c, c o phi) at M = 100 (radians): met on average by
-#: curves sampled from a continuous c o gamma (the chord error of the polyline action leaves a
-#: floor of about 0.3-0.7 / M per curve, so one curve may reach 1e-2 at M = 100)
+#: the accuracy the issue asks of d(c, c o phi) at M = 100 (radians), for every curve sampled
+#: from a continuous c o gamma, and on average
 RECOVERY_TOL = 5e-3
-SAMPLED_TOL = 1e-2
-#: a curve warped by the discrete action is in the same orbit: recovered to ~1e-8 as a rule
-#: (150 random cases, M = 8..120), up to ~2e-4 when optimal knots sit just across cell
-#: boundaries from where the search stops; on very coarse grids (M < 10) up to ~1e-2
+SAMPLED_TOL = 5e-3
+#: what the spline action reaches at M = 100: at most 6.6e-6 over 120 random curves, warps and
+#: shifts (the polyline action of session 1 left 3e-3 on average, 6e-3 at most)
+SPLINE_TOL = 1e-4
+#: the recovery error falls at least like M^-RATE (measured: about M^-3.5) from M = 25 to 50,
+#: when it is at least RATE_FLOOR at M = 25 (below, the arccos floor 1.5e-8 gets near at M = 50)
+RATE = 2.5
+RATE_FLOOR = 1e-6
+#: a curve warped by the discrete action is in the same orbit: recovered to ~1e-8 (the
+#: arccos floor) as a rule; on very coarse grids (M < 10) up to ~1e-2
 ORBIT_TOL = 1e-3
 #: Fourier modes (amplitude 1/f^3) of the synthetic smooth curves
 MODES = 3
@@ -92,16 +97,38 @@ def test_identity_warp_and_integer_shifts_are_exact(seed, m, n, closed):
         assert np.array_equal(reparam.shift(q, 1.0), q)
 
 
+def spline_reference(q: np.ndarray, t: np.ndarray, closed: bool) -> np.ndarray:
+    """Points (len(t), n) at times t of the cubic spline through q's polyline, by scipy:
+    not-a-knot when open; closed: periodic after removing the curve's increment per period."""
+    from scipy.interpolate import CubicSpline
+
+    m = q.shape[0]
+    c = curves.srv_inverse(q, np.zeros(q.shape[1]), closed=False)    # (M+1, n) vertices
+    x = np.arange(m + 1) / m
+    if not closed:
+        return CubicSpline(x, c, axis=0)(t)
+    step = c[m] - c[0]
+    flat = c - x[:, None] * step
+    flat[m] = flat[0]
+    per = np.floor(t)
+    return (CubicSpline(x, flat, axis=0, bc_type="periodic")(t - per)
+            + (t - per)[:, None] * step + per[:, None] * step)
+
+
 @settings(deadline=None, max_examples=25)
-@given(seeds, st.integers(2, 60), dims, st.booleans(), st.floats(-2.0, 2.0))
-def test_warp_never_lengthens_the_curve(seed, m, n, closed, s):
-    """The warped polyline has its vertices on the original one, in order: never longer."""
+@given(seeds, st.integers(3, 60), dims, st.booleans(), st.floats(-2.0, 2.0))
+def test_warp_is_the_srv_of_the_spline_at_the_warped_times(seed, m, n, closed, s):
+    """The action samples the cubic spline of q's polyline at gamma(t_k) and takes the SRV
+    of those points again (checked against scipy's spline)."""
     q = random_q(seed, m, n)
     phi = random_warp(seed + 1, int(seed % 90) + 1)
-    out = reparam.warp(q, phi, closed=closed, shift=s if closed else 0.0)
+    shift_ = s if closed else 0.0
+    out = reparam.warp(q, phi, closed=closed, shift=shift_)
     assert out.shape == (len(phi) - 1, n)
     assert np.all(np.isfinite(out))
-    assert np.sum(out ** 2) / len(out) <= np.sum(q ** 2) / m * (1 + 1e-12)
+    points = spline_reference(q, phi + shift_, closed)
+    expected = curves.srv(points, closed=False)
+    assert np.allclose(out, expected, rtol=0.0, atol=1e-8 * (1 + np.abs(expected).max()))
 
 
 @settings(deadline=None, max_examples=15)
@@ -209,18 +236,43 @@ def test_objective_step_only_above_its_floor(seed, m, n, closed):
     step computed on its own; at or below the floor the step buffer is left alone."""
     b = SmoothCurve(seed, n, closed).srv(m)
     g = SmoothCurve(seed + 1, n, closed).srv(m)
-    w, cum = reparam._velocities(g)
+    w, cum, d = reparam._spline(g, closed)
     u = np.sort(np.random.default_rng(seed).uniform(0.0, m, m + 1))
     if not closed:                                        # open: fixed end knots
         u[0], u[-1] = 0.0, float(m)
     fresh, trial = np.zeros(m + 1), np.zeros(m + 1)
-    f = _dp.warp_objective(b, w, cum, u, closed, True, fresh, -np.inf)
-    assert _dp.warp_objective(b, w, cum, u, closed, True, trial, f - 1e-9) == f
+    f = _dp.warp_objective(b, w, cum, d, u, closed, True, fresh, -np.inf)
+    assert _dp.warp_objective(b, w, cum, d, u, closed, True, trial, f - 1e-9) == f
     assert np.array_equal(trial, fresh)
     untouched = np.full(m + 1, 7.0)
-    assert _dp.warp_objective(b, w, cum, u, closed, True, untouched, f) == f
+    assert _dp.warp_objective(b, w, cum, d, u, closed, True, untouched, f) == f
     assert np.all(untouched == 7.0)
-    assert _dp.warp_objective(b, w, cum, u, closed, False, untouched, -np.inf) == f
+    assert _dp.warp_objective(b, w, cum, d, u, closed, False, untouched, -np.inf) == f
+
+
+@settings(deadline=None, max_examples=15)
+@given(seeds, st.integers(3, 60), dims, st.booleans())
+def test_spline_positions_and_derivatives(seed, m, n, closed):
+    """The kernel's spline points match scipy's, its derivatives central differences, and
+    integer knots give the polyline's vertices bit for bit."""
+    q = random_q(seed, m, n)
+    w, cum, d = reparam._spline(q, closed)
+    rng = np.random.default_rng(seed)
+    lo, hi = (-m, 2 * m) if closed else (0.0, m)
+    u = np.concatenate([rng.uniform(lo, hi, 20), np.arange(m + 1.0)])
+    pos, der = np.empty((len(u), n)), np.empty((len(u), n))
+    cell = np.empty(len(u), np.int64)
+    _dp.positions(w, cum, d, u, closed, pos, cell, der, True)
+    scale = 1 + np.abs(pos).max()
+    assert np.allclose(pos, spline_reference(q, u / m, closed), rtol=0.0, atol=1e-10 * scale)
+    assert np.array_equal(pos[20:], cum / m)
+    eps = 1e-6
+    inside = (u[:20] > lo + eps) & (u[:20] < hi - eps)
+    plus, minus = np.empty((20, n)), np.empty((20, n))
+    _dp.positions(w, cum, d, u[:20] + eps, closed, plus, cell[:20], der[:0], False)
+    _dp.positions(w, cum, d, u[:20] - eps, closed, minus, cell[:20], der[:0], False)
+    fd = (plus - minus) / (2 * eps)
+    assert np.allclose(der[:20][inside], fd[inside], rtol=0.0, atol=1e-6 * (1 + np.abs(fd).max()))
 
 
 # -- alignment and distances ------------------------------------------------------------------
@@ -276,6 +328,21 @@ def test_recovery_improves_with_m(closed):
     gamma = circle_map(0.5, 0.37) if closed else open_warp(0.5, 1)
     ds = [reparam.distance(c.srv(m), c.srv(m, gamma), closed=closed) for m in (50, 100, 200)]
     assert ds[0] > ds[1] > ds[2]
+
+
+@settings(deadline=None, max_examples=6)
+@given(seeds, dims, st.floats(-0.6, 0.6), st.floats(0.0, 1.0), st.booleans())
+def test_recovery_falls_much_faster_than_one_over_m(seed, n, a, s, closed):
+    """The spline action's error is far below the issue's bound and falls like a high power
+    of 1/M (the polyline action's fell like 1/M)."""
+    c = SmoothCurve(seed, n, closed)
+    gamma = circle_map(a, s) if closed else open_warp(a, 1)
+    ms = (25, 50, 100)
+    ds = [reparam.distance(c.srv(m), c.srv(m, gamma), closed=closed) for m in ms]
+    assert ds[-1] <= SPLINE_TOL
+    if ds[0] >= RATE_FLOOR and ds[1] > 0:   # (a near 0: nothing to recover, rounding is
+        # all; ds[1] == 0 when the shift is a whole number of cells at M = 50 only)
+        assert np.log(ds[0] / ds[1]) / np.log(ms[1] / ms[0]) >= RATE
 
 
 @settings(deadline=None, max_examples=12)

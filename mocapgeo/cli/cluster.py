@@ -43,8 +43,8 @@ PLOT_EXTENSIONS = (".png", ".svg", ".pdf")
 @verbosity_options
 @click.pass_context
 def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tree_path,
-            newick_path, plot_path, metric, samples, channels, root_weight, heading_weight, asf,
-            cache_dir, jobs, quiet, verbose):
+            newick_path, plot_path, metric, samples, channels, root_weight, heading_weight,
+            route_weight, features, asf, cache_dir, jobs, quiet, verbose):
     """Cluster a distance matrix (CSV/JSON from `mocapgeo distance`, or '-' for stdin), or
     motion files, folders, globs and .npz indexes (their matrix is computed as `distance`
     computes it, with the same options).
@@ -66,7 +66,8 @@ def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tr
     fmt_out = fmt_name or _format_of(output)
 
     distance_args = {"metric": metric, "samples": samples, "channels": channels,
-                     "root_weight": root_weight, "heading_weight": heading_weight, "asf": asf,
+                     "root_weight": root_weight, "heading_weight": heading_weight,
+                     "route_weight": route_weight, "features": features, "asf": asf,
                      "cache_dir": cache_dir, "jobs": jobs}
     dm, source = _read_inputs(ctx, inputs, distance_args, rep)
     labels = None
@@ -151,7 +152,7 @@ def _motions_matrix(paths, a, rep):
     from mocapgeo.ops import distance as dist
 
     opts = dist.options(a["metric"], a["samples"], a["channels"], a["root_weight"],
-                        a["heading_weight"])
+                        a["heading_weight"], a["route_weight"], a["features"])
     with Progress(rep, f"{a['metric']} pairs") as bar:
         return dist.distance_matrix(paths, opts, jobs=n_jobs(a["jobs"]), cache=a["cache_dir"],
                                     progress=bar, on_failure=rep.error, asf=a["asf"])

@@ -14,13 +14,25 @@ from mocapgeo.cli.common import (
 )
 
 METRIC_CHOICES = ("l2", "open", "closed", "shape")
-#: default --heading-weight of the SRV metrics (mocapgeo.ops.dataset.DEFAULT_HEADING_WEIGHT;
-#: repeated here so that --help imports no numpy; a test checks they agree)
+#: default --heading-weight and --route-weight of the SRV metrics (mocapgeo.ops.dataset's
+#: DEFAULT_HEADING_WEIGHT and DEFAULT_ROUTE_WEIGHT; repeated here so that --help imports no
+#: numpy; a test checks they agree)
 HEADING_DEFAULT = 5.0
+ROUTE_DEFAULT = 0.25
 
 
 def curve_options(f):
-    """``--samples M``, ``--channels``, the weights and ``--asf`` (distance, index, cluster)."""
+    """``--samples M``, ``--channels``, ``--features``, the weights and ``--asf`` (distance,
+    index, cluster)."""
+    f = click.option("--features", type=click.Choice(["euler", "rotvec"]), default=None,
+                     help="Joint features: the Euler channels as the file has them, or each "
+                     "joint's local rotation as a rotation vector (the same for any ASF axis "
+                     "or Euler order) [default: euler for l2, rotvec for the others and for index].")(f)
+    f = click.option("--route-weight", type=click.FloatRange(min=0), default=None,
+                     help="Weight of the root's route (its path on the ground from the first "
+                     "frame, facing forward, in skeleton heights), compared beside the angle "
+                     "curves: d = sqrt(d_angles^2 + (W d_route)^2); 0 = none [default: 0 for "
+                     f"l2, {ROUTE_DEFAULT:g} for the others and for index].")(f)
     f = click.option("--heading-weight", type=click.FloatRange(min=0), default=None,
                      help="Weight of the root's heading (yaw about the vertical, from forward "
                      "kinematics) added as one more channel; 0 = none [default: 0 for l2, "
@@ -78,8 +90,9 @@ def _scheduler_address(ctx, param, value):
               "workers (needs the 'distributed' extra).")
 @keep_going_option
 @verbosity_options
-def distance(inputs, metric, samples, channels, root_weight, heading_weight, asf, cache_dir, jobs, output, fmt,
-             query, k, scheduler, keep_going, quiet, verbose):
+def distance(inputs, metric, samples, channels, root_weight, heading_weight, route_weight,
+             features, asf, cache_dir, jobs, output, fmt, query, k, scheduler, keep_going, quiet,
+             verbose):
     """Distance matrix of motions (files, folders, globs, .npz indexes), sorted by name.
 
     Each unordered pair is computed once; the matrix is symmetric with a zero diagonal and
@@ -95,7 +108,8 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, asf
 
     rep = reporter(quiet, verbose)
     paths = expand_inputs(inputs, extensions=(".amc", ".bvh", ".npz"))
-    opts = dist.options(metric, samples, channels, root_weight, heading_weight)
+    opts = dist.options(metric, samples, channels, root_weight, heading_weight, route_weight,
+                        features)
     out_fmt = matrix_io.matrix_format(output, fmt)
     on_error = rep.error if keep_going else None
     workers = n_jobs(jobs)
@@ -132,7 +146,8 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, asf
               help="Index file (.npz). An existing one is updated: unchanged files are reused.")
 @keep_going_option
 @verbosity_options
-def index(inputs, samples, channels, root_weight, heading_weight, asf, output, keep_going, quiet, verbose):
+def index(inputs, samples, channels, root_weight, heading_weight, route_weight, features, asf,
+          output, keep_going, quiet, verbose):
     """Precompute the curves of a motion database into an .npz index.
 
     `mocapgeo distance db.npz ...` and `--query` then skip parsing and resampling.  Entries
@@ -153,7 +168,9 @@ def index(inputs, samples, channels, root_weight, heading_weight, asf, output, k
         raise MocapError("no motion files given")
     opts = dataset.CurveOptions(samples, channels or dataset.DEFAULT_CHANNELS, root_weight,
                                 dataset.DEFAULT_HEADING_WEIGHT if heading_weight is None
-                                else heading_weight)
+                                else heading_weight,
+                                dataset.DEFAULT_ROUTE_WEIGHT if route_weight is None
+                                else route_weight, features or dataset.DEFAULT_FEATURES)
     old = None
     if os.path.exists(output):
         try:

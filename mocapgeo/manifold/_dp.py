@@ -10,8 +10,10 @@ over the cells (a, c) that the move's segment crosses, weighted by the t-length 
 Those weights depend only on the move's shape, so they are tabulated once per D.
 
 Refinement: the warp's knots u (K+1,), in cells of g, are moved continuously to raise the
-cosine between b and g's polyline resampled at u (the curve-level action of ``reparam``), by
-Gauss-Newton steps and knot-by-knot cell searches.
+cosine between b and g's cubic spline resampled at u (the curve-level action of ``reparam``),
+by Gauss-Newton steps and knot-by-knot cell searches.  The Gauss-Newton step needs only seven
+dot products per segment (the gradient and the Gauss-Newton matrix are linear in them), all
+taken in the same pass as the cosine.
 
 numba is imported here only; import this module lazily (it compiles on first use, cached).
 """
@@ -157,29 +159,76 @@ def inner_matrix(b, gt):  # pragma: no cover - compiled
 # -- refinement of a warp's knots on the exact curve-level action ------------------------------
 
 @njit(cache=True)
-def positions(w, cum, u, periodic, pos, cell):  # pragma: no cover - compiled
-    """Points (minus c_0) of g's polyline at knots u (cells of g) into pos (K+1, n), cells into
-    cell (K+1,).  w: (M, n) cell velocities g |g|; cum: (M+1, n) their cumulative sums."""
+def positions(w, cum, d, u, periodic, pos, cell, der, want_der):  # pragma: no cover
+    """Points (minus c_0) of g's cubic spline at knots u (cells of g) into pos (K+1, n), cells
+    into cell (K+1,), and with want_der the derivatives d pos / d u into der (K+1, n).
+
+    w: (M, n) cell velocities g |g|; cum: (M+1, n) their cumulative sums (the spline's nodes
+    times M); d: (M+1, n) the spline's derivatives at the nodes (per cell, times M; d[M] = d[0]
+    when periodic).  On cell c at fraction t the spline is the chord plus the cubic
+    t (1-t) ((1-t)(d_c - w_c) - t (d_c+1 - w_c)), which vanishes at t = 0 and 1: integer knots
+    give the polyline's vertices bit for bit.
+    """
     m, n = w.shape
     for k in range(u.shape[0]):
         lo = np.floor(u[k])
+        per = 0.0
         if periodic:
             per = np.floor(lo / m)
             c = int(lo - per * m)
-            frac = u[k] - lo
-            for i in range(n):
-                pos[k, i] = (per * cum[m, i] + cum[c, i] + frac * w[c, i]) / m
+            t = u[k] - lo
         else:
             c = min(int(lo), m - 1)
-            frac = u[k] - c
-            for i in range(n):
-                pos[k, i] = (cum[c, i] + frac * w[c, i]) / m
+            t = u[k] - c
+        s = t * (1.0 - t)
+        for i in range(n):
+            wi = w[c, i]
+            a = d[c, i] - wi
+            b = d[c + 1, i] - wi
+            x = (1.0 - t) * a - t * b
+            if periodic:
+                pos[k, i] = (per * cum[m, i] + cum[c, i] + t * wi + s * x) / m
+            else:
+                pos[k, i] = (cum[c, i] + t * wi + s * x) / m
+            if want_der:
+                der[k, i] = (wi + (1.0 - 2.0 * t) * x - s * (a + b)) / m
         cell[k] = c
 
 
 @njit(cache=True)
-def warp_objective(b, w, cum, u, periodic, want_step, step, floor):  # pragma: no cover
-    """cos of the angle between unit b (K, n) and g's polyline resampled at knots u (K+1,).
+def act(q, w, cum, d, u, periodic):  # pragma: no cover - compiled
+    """SRV (K, n) of g's spline at knots u (K+1,) (cells of g), g = q (M, n) with its
+    spline data w, cum, d (see `positions`).  A segment from an integer knot to the next one
+    is the cell's chord: sqrt(K/M) q_cell exactly; an empty segment is 0."""
+    m, n = w.shape
+    k = u.shape[0] - 1
+    pos = np.empty((k + 1, n))
+    cell = np.empty(k + 1, np.int64)
+    positions(w, cum, d, u, periodic, pos, cell, pos[:0], False)
+    out = np.zeros((k, n))
+    whole = np.sqrt(k / m)
+    for s in range(k):
+        du = u[s + 1] - u[s]
+        if du <= 0.0:
+            continue
+        if du == 1.0 and u[s] == np.floor(u[s]):
+            for i in range(n):
+                out[s, i] = whole * q[cell[s], i]
+            continue
+        l2 = 0.0
+        for i in range(n):
+            dx = pos[s + 1, i] - pos[s, i]
+            l2 += dx * dx
+        root = np.sqrt(np.sqrt(l2) * k)
+        if root > 0.0:
+            for i in range(n):
+                out[s, i] = (pos[s + 1, i] - pos[s, i]) * k / root
+    return out
+
+
+@njit(cache=True)
+def warp_objective(b, w, cum, d, u, periodic, want_step, step, floor):  # pragma: no cover
+    """cos of the angle between unit b (K, n) and g's spline resampled at knots u (K+1,).
 
     With want_step and a cos above floor (pass -inf for always; a trial step that does not
     beat floor is rejected anyway), also writes into step (K+1,) a Gauss-Newton ascent step:
@@ -187,23 +236,50 @@ def warp_objective(b, w, cum, u, periodic, want_step, step, floor):  # pragma: n
     Gauss-Newton matrix of 1/2 |q~ - b|^2.  Open curves keep both end knots fixed.
     """
     k, n = b.shape
-    m = w.shape[0]
     pos = np.empty((k + 1, n))
     cell = np.empty(k + 1, np.int64)
-    positions(w, cum, u, periodic, pos, cell)
+    der = np.empty((k + 1, n))
+    positions(w, cum, d, u, periodic, pos, cell, der, want_step)
     hk = 1.0 / k
     lens = np.empty(k)
+    # per segment s: b.Delta, and for the step Delta.der_s, Delta.der_s+1, b.der_s, b.der_s+1,
+    # der_s.der_s+1; per knot |der|^2 (the step is linear in these sums)
+    bdel = np.empty(k)
+    sums = np.empty((k, 5))
+    sq = np.empty(k + 1)
     p = 0.0
     total = 0.0
     for s in range(k):
         l2 = 0.0
         bd = 0.0
-        for i in range(n):
-            d = pos[s + 1, i] - pos[s, i]
-            l2 += d * d
-            bd += b[s, i] * d
+        if want_step:
+            da = 0.0
+            db = 0.0
+            ba = 0.0
+            bb = 0.0
+            ab = 0.0
+            for i in range(n):
+                dx = pos[s + 1, i] - pos[s, i]
+                l2 += dx * dx
+                bd += b[s, i] * dx
+                da += dx * der[s, i]
+                db += dx * der[s + 1, i]
+                ba += b[s, i] * der[s, i]
+                bb += b[s, i] * der[s + 1, i]
+                ab += der[s, i] * der[s + 1, i]
+            sums[s, 0] = da
+            sums[s, 1] = db
+            sums[s, 2] = ba
+            sums[s, 3] = bb
+            sums[s, 4] = ab
+        else:
+            for i in range(n):
+                dx = pos[s + 1, i] - pos[s, i]
+                l2 += dx * dx
+                bd += b[s, i] * dx
         ln = np.sqrt(l2)
         lens[s] = ln
+        bdel[s] = bd
         total += ln
         if ln > 0.0:
             p += hk * bd / np.sqrt(hk * ln)
@@ -213,50 +289,30 @@ def warp_objective(b, w, cum, u, periodic, want_step, step, floor):  # pragma: n
     f = p / nrm
     if not want_step or f <= floor:
         return f
+    for j in range(k + 1):
+        acc = 0.0
+        for i in range(n):
+            acc += der[j, i] * der[j, i]
+        sq[j] = acc
     grad = np.zeros(k + 1)
     diag = np.zeros(k + 1)
     off = np.zeros(k)
-    unit = np.empty(n)
     for s in range(k):
+        # with unit = Delta_s / |Delta_s|, ua = unit.der_s, ub = unit.der_s+1, bu = b_s.unit:
+        # dF/dDelta_s = c1 b_s - c2 unit and d q~_s / d u = a_scale (der - ua unit / 2)
         ln = max(lens[s], TINY)
         r = np.sqrt(hk / ln)
-        bu = 0.0
-        for i in range(n):
-            unit[i] = (pos[s + 1, i] - pos[s, i]) / ln
-            bu += b[s, i] * unit[i]
-        ca = cell[s]
-        cb = cell[s + 1]
-        ua = 0.0
-        ub = 0.0
-        for i in range(n):
-            ua += unit[i] * w[ca, i]
-            ub += unit[i] * w[cb, i]
-        ua /= m
-        ub /= m
-        ga = 0.0
-        gb = 0.0
-        aa = 0.0
-        bb = 0.0
-        ab = 0.0
+        ua = sums[s, 0] / ln
+        ub = sums[s, 1] / ln
+        bu = bdel[s] / ln
         c1 = r / nrm
         c2 = 0.5 * (c1 * bu + p / (nrm * nrm * nrm))
-        a_scale = r / hk
-        for i in range(n):
-            gi = c1 * b[s, i] - c2 * unit[i]              # dF / dDelta_s
-            wa = w[ca, i] / m
-            wb = w[cb, i] / m
-            ga += gi * wa
-            gb += gi * wb
-            xa = (wa - 0.5 * ua * unit[i]) * a_scale      # d q~_s / d u_s   (negated)
-            xb = (wb - 0.5 * ub * unit[i]) * a_scale      # d q~_s / d u_s+1
-            aa += xa * xa
-            bb += xb * xb
-            ab -= xa * xb
-        grad[s + 1] += gb
-        grad[s] -= ga
-        diag[s + 1] += hk * bb
-        diag[s] += hk * aa
-        off[s] = hk * ab
+        a2 = (r / hk) * (r / hk)
+        grad[s + 1] += c1 * sums[s, 3] - c2 * ub
+        grad[s] -= c1 * sums[s, 2] - c2 * ua
+        diag[s + 1] += hk * a2 * (sq[s + 1] - 0.75 * ub * ub)
+        diag[s] += hk * a2 * (sq[s] - 0.75 * ua * ua)
+        off[s] = -hk * a2 * (sums[s, 4] - 0.75 * ua * ub)
     _tridiagonal_step(grad, diag, off, periodic, step)
     return f
 
@@ -363,10 +419,25 @@ def _segment(b, pa, pb, s, hk):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def knot_sweep(b, w, cum, u, periodic, gap, reach):  # pragma: no cover - compiled
+def sweep_table(w, cum, d, periodic):  # pragma: no cover - compiled
+    """g's spline points (M * SWEEP_POINTS, n) at the trial positions of `knot_sweep`:
+    row c * SWEEP_POINTS + t is the point at c + (t + 1/2) / SWEEP_POINTS."""
+    m, n = w.shape
+    x = np.empty(m * SWEEP_POINTS)
+    for c in range(m):
+        for t in range(SWEEP_POINTS):
+            x[c * SWEEP_POINTS + t] = c + (t + 0.5) / SWEEP_POINTS
+    table = np.empty((m * SWEEP_POINTS, n))
+    cell = np.empty(m * SWEEP_POINTS, np.int64)
+    positions(w, cum, d, x, periodic, table, cell, table[:0], False)
+    return table
+
+
+@njit(cache=True)
+def knot_sweep(b, w, cum, d, u, periodic, gap, reach, table):  # pragma: no cover - compiled
     """One pass over the knots, moving each to the best of SWEEP_POINTS trial positions per
     cell, in the cells within `reach` of the knot's own and between its neighbours, and of its
-    mirror image across the nearest cell boundary.
+    mirror image across the nearest cell boundary.  table: the trial points, `sweep_table`.
 
     Gauss-Newton steps cannot carry a knot across a cell where g barely moves (the gradient
     vanishes there) nor across the kink at a cell boundary; this tries the nearby cells,
@@ -379,7 +450,8 @@ def knot_sweep(b, w, cum, u, periodic, gap, reach):  # pragma: no cover - compil
     v = u.copy()
     pos = np.empty((k + 1, n))
     cell = np.empty(k + 1, np.int64)
-    positions(w, cum, v, periodic, pos, cell)
+    nothing = np.empty((0, n))
+    positions(w, cum, d, v, periodic, pos, cell, nothing, False)
     contrib = np.empty(k)
     lens = np.empty(k)
     for s in range(k):
@@ -412,14 +484,34 @@ def knot_sweep(b, w, cum, u, periodic, gap, reach):  # pragma: no cover - compil
                 x = 2.0 * np.round(v[j]) - v[j]
             if x <= lo or x >= hi:
                 continue
-            two[0] = x
-            two[1] = x + m
-            positions(w, cum, two, periodic, cand_pos, cells2)
+            if t < n_trials:                              # a tabulated point
+                c = c0 + t // SWEEP_POINTS
+                per = 0.0
+                if periodic:
+                    per = np.floor(c / m)
+                    c -= int(per) * m
+                row = c * SWEEP_POINTS + t % SWEEP_POINTS
+                if per == 0.0 and j > 0:
+                    pt = table[row]
+                else:
+                    for i in range(n):
+                        cand_pos[0, i] = table[row, i] + per * cum[m, i] / m
+                    if j == 0:                            # knot 0 of a loop is also knot K
+                        for i in range(n):
+                            cand_pos[1, i] = cand_pos[0, i] + cum[m, i] / m
+                    pt = cand_pos[0]
+            else:
+                two[0] = x
+                two[1] = x + m
+                npts = 1 if j > 0 else 2
+                positions(w, cum, d, two[:npts], periodic, cand_pos[:npts], cells2[:npts],
+                          nothing, False)
+                pt = cand_pos[0]
             if j > 0:
-                a1, l1 = _segment(b, pl, cand_pos[0], prev_s, hk)
+                a1, l1 = _segment(b, pl, pt, prev_s, hk)
             else:
                 a1, l1 = _segment(b, pl, cand_pos[1], prev_s, hk)
-            a2, l2 = _segment(b, cand_pos[0], pos[j + 1], j, hk)
+            a2, l2 = _segment(b, pt, pos[j + 1], j, hk)
             pn = p - contrib[prev_s] - contrib[j] + a1 + a2
             tn = total - lens[prev_s] - lens[j] + l1 + l2
             if tn > 0 and pn / np.sqrt(tn) > best_f + 1e-15:
@@ -431,7 +523,7 @@ def knot_sweep(b, w, cum, u, periodic, gap, reach):  # pragma: no cover - compil
                 v[k] = best_x + m
             two[0] = best_x
             two[1] = best_x + m
-            positions(w, cum, two, periodic, cand_pos, cells2)
+            positions(w, cum, d, two, periodic, cand_pos, cells2, nothing, False)
             pos[j] = cand_pos[0]
             if periodic and j == 0:
                 pos[k] = cand_pos[1]
@@ -443,14 +535,14 @@ def knot_sweep(b, w, cum, u, periodic, gap, reach):  # pragma: no cover - compil
 
 
 @njit(cache=True)
-def _gauss_newton(b, w, cum, u, periodic, iterations, tol, max_move, gap,
-                  min_scale):  # pragma: no cover - compiled
+def _gauss_newton(b, w, cum, d, u, periodic, iterations, tol, max_move, gap,
+                  min_scale, max_scale):  # pragma: no cover - compiled
     """Gauss-Newton ascent of `warp_objective` from knots u; see `refine`."""
     m = w.shape[0]
     k = u.shape[0] - 1
     step = np.zeros(k + 1)
     trial = np.zeros(k + 1)        # the step at the accepted trial knots, computed with its cos
-    f = warp_objective(b, w, cum, u, periodic, True, step, -np.inf)
+    f = warp_objective(b, w, cum, d, u, periodic, True, step, -np.inf)
     scale = 1.0
     for _ in range(iterations):
         big = np.max(np.abs(step))
@@ -462,7 +554,7 @@ def _gauss_newton(b, w, cum, u, periodic, iterations, tol, max_move, gap,
         cand = u
         while limit >= min_scale:
             cand = _legal(u + limit * step, m, periodic, gap)
-            fc = warp_objective(b, w, cum, cand, periodic, True, trial, f)
+            fc = warp_objective(b, w, cum, d, cand, periodic, True, trial, f)
             if fc > f:
                 improved = True
                 break
@@ -473,30 +565,32 @@ def _gauss_newton(b, w, cum, u, periodic, iterations, tol, max_move, gap,
         u = cand
         f = fc
         step, trial = trial, step
-        scale = min(1.0, 2.0 * limit)
+        scale = min(max_scale, 2.0 * limit)
         if gain <= tol * (1.0 - f):
             break
     return u, f
 
 
 @njit(cache=True)
-def refine(b, w, cum, u, periodic, iterations, tol, max_move, gap, min_scale,
-           sweeps, reach):  # pragma: no cover - compiled
+def refine(b, w, cum, d, u, periodic, iterations, tol, max_move, gap, min_scale,
+           max_scale, sweeps, reach):  # pragma: no cover - compiled
     """Gauss-Newton ascent of `warp_objective` over the knots, alternated with up to `sweeps`
     passes of `knot_sweep`; never ends below the start.
 
-    A step is the Gauss-Newton step times a scale (at most 1, each knot moving at most
+    A step is the Gauss-Newton step times a scale (at most max_scale, each knot moving at most
     max_move cells), halved until the cosine rises; a run stops when the scale would fall
     below min_scale or the gain below tol times what is left, 1 - cos.
     Returns (knots (K+1,), cos).
     """
     m = w.shape[0]
     u = _legal(u, m, periodic, gap)
-    u, f = _gauss_newton(b, w, cum, u, periodic, iterations, tol, max_move, gap, min_scale)
+    u, f = _gauss_newton(b, w, cum, d, u, periodic, iterations, tol, max_move, gap, min_scale,
+                         max_scale)
+    table = sweep_table(w, cum, d, periodic) if sweeps > 0 else w[:0]
     for _ in range(sweeps):
-        v, fv = knot_sweep(b, w, cum, u, periodic, gap, reach)
+        v, fv = knot_sweep(b, w, cum, d, u, periodic, gap, reach, table)
         if fv <= f + tol * (1.0 - f):
             break
-        u, f = _gauss_newton(b, w, cum, v, periodic, iterations, tol, max_move, gap,
-                             min_scale)
+        u, f = _gauss_newton(b, w, cum, d, v, periodic, iterations, tol, max_move, gap,
+                             min_scale, max_scale)
     return u, f

@@ -1,16 +1,24 @@
 """Reparametrization of SRVs, elastic alignment and motion-space distances (MATH.md s.6).
 
-The group action (q, phi) -> (q o phi) sqrt(phi') is applied on the curve level, exactly for
-piecewise-constant q: the polyline c of q is evaluated at phi(t_k) and the SRV is taken again.
-Segments that fall inside one cell of q get sqrt(slope) q_cell exactly, so the identity warp
-and integer start-point shifts return q bit for bit, and the inverse map of ``curves`` stays
-consistent.  Warps are samples phi (K+1,) of an increasing map [0, 1] -> [0, 1] at
-t_k = k/K; a closed curve's circle map is t -> shift + phi(t) (mod 1), shift in periods.
+The group action (q, phi) -> (q o phi) sqrt(phi') is applied on the curve level: the curve of
+q is evaluated at phi(t_k) and the SRV is taken again.  The curve between its vertices is
+not the polyline that the piecewise-constant q defines (MATH.md s.2) but the C2 cubic
+spline through the same vertices (not-a-knot when open; when closed, periodic after removing
+the curve's increment per period; ``_spline``).  Reason: two polylines inscribed in one smooth curve at different points have chord SRVs
+that differ by O(h) however well they are aligned, so the polyline action left
+d(c, c o gamma) at 0.3-0.7 / M even for the true warp; the spline's points are O(h^4) off
+the curve, its chords' SRVs O(h^3), and the recovered distance falls like M^-3.5 (3.6e-6
+mean, 6.6e-6 max at M = 100, was 3.3e-3 and 6e-3).  The spline passes through the vertices,
+so a segment from one integer knot to the next is that cell's chord: the identity warp and
+integer start-point shifts return q bit for bit.  Warps are samples phi (K+1,) of an
+increasing map [0, 1] -> [0, 1] at t_k = k/K; a closed curve's circle map is
+t -> shift + phi(t) (mod 1), shift in periods.
 
 Alignment of g to b: a dynamic programme over warps (``_dp``, numba) on the inner-product
 matrix S = b g^T, then a refinement of the warp's knots on the exact aligned inner product
 (Gauss-Newton on the curves blurred by REFINE_SMOOTHING cells, then on the curves themselves,
-alternated with knot-by-knot cell searches).  Closed curves: all M integer start points are
+alternated with knot-by-knot cell searches).  The spline also makes that objective smooth
+in the knots (no kinks at cell boundaries).  Closed curves: all M integer start points are
 scored at once by FFT cross-correlation, the best START_CANDIDATES peaks are aligned by DP,
 those within START_MARGIN of the best DP cosine are refined on the blurred curves, and the
 best REFINED_STARTS of them on the curves, with the start point free (which settles
@@ -46,8 +54,12 @@ REFINE_MARGIN = 0.05
 REFINE_ITERATIONS = 30
 #: refinement stops when an iteration gains less than this fraction of 1 - cos(distance)
 REFINE_TOL = 1e-4
+#: ... on the blurred curves
+BLUR_TOL = 1e-4
 #: ... or when even this fraction of the Gauss-Newton step does not raise it
 REFINE_MIN_SCALE = 1.0 / 32.0
+#: ... and grows after an accepted step up to this multiple of the Gauss-Newton step
+REFINE_MAX_SCALE = 4.0
 #: largest knot move of one refinement step (cells of g)
 REFINE_MAX_MOVE = 0.5
 #: passes of the knot-by-knot cell search alternated with the Gauss-Newton refinement
@@ -57,6 +69,8 @@ SWEEP_REACH = 2
 #: width (cells, Gaussian sigma) of the blur of both curves for the first stage of the
 #: refinement: on rough motion curves it escapes cell-scale local optima
 REFINE_SMOOTHING = 1.0
+#: curves with fewer cells get their spline from scipy (the not-a-knot rows coincide at M = 2)
+SPLINE_SOLVE_MIN = 4
 #: knots closer than this (in cells) to a cell boundary are snapped onto it
 SNAP = 1e-9
 #: lower bound of the slope of a refined warp, relative to the cell (keeps the map invertible)
@@ -97,8 +111,9 @@ def _snap(u: np.ndarray) -> np.ndarray:
     return np.where(np.abs(u - r) < SNAP, r, u)
 
 
-def _velocities(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Cell velocities w = q |q| (M, n) and their cumulative sums (M+1, n), C-contiguous."""
+def _nodes(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cell velocities w = q |q| (M, n) and their cumulative sums (M+1, n), C-contiguous:
+    the polyline of q has the vertices cum / M."""
     nq = np.sqrt(np.einsum("ij,ij->i", q, q))
     w = np.ascontiguousarray(q * nq[:, None])
     cum = np.zeros((q.shape[0] + 1, q.shape[1]))
@@ -106,33 +121,86 @@ def _velocities(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return w, cum
 
 
-def _act_knots(q: np.ndarray, u: np.ndarray, periodic: bool) -> np.ndarray:
-    """SRV (K, n) of the polyline of q (M, n) evaluated at knots u (K+1,) in cells of q.
+def _spline(q: np.ndarray, periodic: bool, d: np.ndarray | None = None
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(w, cum, d): the cubic spline through the vertices of the polyline of q (M, n).
+
+    w, cum: as :func:`_nodes`; d (M+1, n): the spline's derivatives at the vertices, in the
+    units of cum per cell (:func:`_tangents`; computed unless given).  The kernels evaluate
+    the spline cell by cell (``_dp.positions``).
+    """
+    w, cum = _nodes(q)
+    return w, cum, _tangents(q, periodic, cum) if d is None else d
+
+
+def _tangents(q: np.ndarray, periodic: bool, cum: np.ndarray | None = None) -> np.ndarray:
+    """The derivatives d (M+1, n) at the vertices of the cubic spline through q's polyline,
+    in the units of cum (:func:`_nodes`) per cell.
+
+    With w_k = cum_k+1 - cum_k, a C2 spline on unit cells has d_k-1 + 4 d_k + d_k+1 =
+    3 (w_k-1 + w_k) at its inner vertices.  Open: not-a-knot ends (a continuous third
+    derivative at vertices 1 and M-1), rows d_0 + 2 d_1 = (5 w_0 + w_1) / 2 and its mirror
+    image; solved as a banded system.  Periodic: the curve continues by its own increment
+    cum[M] each period, the equation holds cyclically (a circulant system, solved by FFT), and
+    d[M] = d[0].  Curves of fewer than SPLINE_SOLVE_MIN cells: scipy's CubicSpline.
+    """
+    if cum is None:
+        _, cum = _nodes(q)
+    m = q.shape[0]
+    w = np.diff(cum, axis=0)
+    if m < SPLINE_SOLVE_MIN:
+        return _tangents_scipy(cum, periodic)
+    d = np.empty((m + 1, q.shape[1]))
+    if periodic:
+        rhs = 3.0 * (np.roll(w, 1, axis=0) + w)
+        eig = 4.0 + 2.0 * np.cos(2.0 * np.pi * np.arange(m // 2 + 1) / m)
+        d[:m] = scipy.fft.irfft(scipy.fft.rfft(rhs, axis=0) / eig[:, None], n=m, axis=0)
+        d[m] = d[0]
+        return d
+    from scipy.linalg import solve_banded
+
+    bands = np.zeros((3, m + 1))
+    bands[0, 1:], bands[1], bands[2, :-1] = 1.0, 4.0, 1.0
+    bands[0, 1] = bands[2, -2] = 2.0                       # not-a-knot end rows
+    bands[1, 0] = bands[1, -1] = 1.0
+    rhs = np.empty_like(d)
+    rhs[1:m] = 3.0 * (w[:-1] + w[1:])
+    rhs[0] = 0.5 * (5.0 * w[0] + w[1])
+    rhs[m] = 0.5 * (w[m - 2] + 5.0 * w[m - 1])
+    return np.ascontiguousarray(solve_banded((1, 1), bands, rhs, overwrite_b=True,
+                                             check_finite=False))
+
+
+def _tangents_scipy(cum: np.ndarray, periodic: bool) -> np.ndarray:
+    """:func:`_tangents` by scipy's CubicSpline (for very short curves)."""
+    from scipy.interpolate import CubicSpline
+
+    m = cum.shape[0] - 1
+    x = np.arange(m + 1, dtype=np.float64)
+    if periodic:
+        trend = cum[m] / m
+        detrended = cum - x[:, None] * trend
+        detrended[m] = detrended[0]
+        d = CubicSpline(x, detrended, bc_type="periodic", axis=0)(x, 1) + trend
+        d[m] = d[0]
+    else:
+        d = CubicSpline(x, cum, bc_type="not-a-knot", axis=0)(x, 1)
+    return np.ascontiguousarray(d)
+
+
+def _act_knots(q: np.ndarray, u: np.ndarray, periodic: bool, spline=None) -> np.ndarray:
+    """SRV (K, n) of the spline of q (M, n) (:func:`_spline`) evaluated at knots u (K+1,) in
+    cells of q.
 
     u is nondecreasing; open curves need 0 <= u <= M, periodic ones take any real u (mod M).
+    A segment from one integer knot to the next (a whole cell) is the cell's chord: it gets
+    sqrt(M'/M) q_cell exactly, so identity and integer shifts return q bit for bit.
     """
     from mocapgeo.manifold import _dp
 
-    m = q.shape[0]
-    k = len(u) - 1
     u = _snap(np.asarray(u, dtype=np.float64))
-    w, cum = _velocities(q)
-    pos = np.empty((k + 1, q.shape[1]))
-    cell = np.empty(k + 1, np.int64)
-    _dp.positions(w, cum, u, periodic, pos, cell)
-    lo = np.floor(u)
-    delta = np.diff(pos, axis=0)                          # curve increments per output cell
-    out_speed = np.linalg.norm(delta, axis=1) * k
-    root = np.sqrt(out_speed)
-    out = np.divide(delta * k, root[:, None], out=np.zeros_like(delta),
-                    where=root[:, None] > 0)
-    # segments inside one cell: (q o phi) sqrt(phi') exactly
-    du = np.maximum(np.diff(u), 0.0)
-    inside = u[1:] <= lo[:-1] + 1.0
-    if np.any(inside):
-        src = cell[:-1][inside]
-        out[inside] = np.sqrt(du[inside] * (k / m))[:, None] * q[src]
-    return out
+    w, cum, d = _spline(q, periodic) if spline is None else spline
+    return _dp.act(np.ascontiguousarray(q), w, cum, d, u, periodic)
 
 
 def warp(q: np.ndarray, phi: np.ndarray, closed: bool = False, shift: float = 0.0
@@ -140,8 +208,8 @@ def warp(q: np.ndarray, phi: np.ndarray, closed: bool = False, shift: float = 0.
     """(q o gamma) sqrt(gamma'): SRV (K, n) of q (M, n) reparametrized by gamma.
 
     gamma = phi (K+1,) for open curves; for closed ones gamma(t) = shift + phi(t) (mod 1),
-    shift in periods (any real number).  Not renormalized: the norm is kept up to the chord
-    error of resampling the polyline.
+    shift in periods (any real number).  Not renormalized: the norm is kept up to the
+    discretization error (the curve is q's :func:`_spline`, see the module docstring).
     """
     q = np.asarray(q, dtype=np.float64)
     phi = check_warp(phi)
@@ -202,21 +270,34 @@ def refine_knots(b: np.ndarray, g: np.ndarray, u: np.ndarray, periodic: bool,
     never worse than the start.  Returns (knots, cos).  Periodic knots may sit anywhere on the
     line (start point free).
     """
+    return _refine(b, _spline(np.asarray(g, dtype=np.float64), periodic), u, periodic,
+                   iterations, sweeps, tol)
+
+
+def _refine(b: np.ndarray, spline: tuple, u: np.ndarray, periodic: bool, iterations: int,
+            sweeps: int | None, tol: float = REFINE_TOL) -> tuple[np.ndarray, float]:
+    """:func:`refine_knots` on g's :func:`_spline` data."""
     from mocapgeo.manifold import _dp
 
-    w, cum = _velocities(g)
-    return _dp.refine(np.ascontiguousarray(b), w, cum, np.asarray(u, dtype=np.float64),
+    w, cum, d = spline
+    return _dp.refine(np.ascontiguousarray(b), w, cum, d, np.asarray(u, dtype=np.float64),
                       periodic, iterations, tol, REFINE_MAX_MOVE, MIN_SEGMENT,
-                      REFINE_MIN_SCALE, REFINE_SWEEPS if sweeps is None else sweeps,
+                      REFINE_MIN_SCALE, REFINE_MAX_SCALE,
+                      REFINE_SWEEPS if sweeps is None else sweeps,
                       SWEEP_REACH)
 
 
 def warp_cos(b: np.ndarray, g: np.ndarray, u: np.ndarray, periodic: bool) -> float:
     """cos of the angle between unit b (K, n) and g (M, n) resampled at knots u (K+1,)."""
+    return _cos(b, _spline(np.asarray(g, dtype=np.float64), periodic), u, periodic)
+
+
+def _cos(b: np.ndarray, spline: tuple, u: np.ndarray, periodic: bool) -> float:
+    """:func:`warp_cos` on g's :func:`_spline` data."""
     from mocapgeo.manifold import _dp
 
-    w, cum = _velocities(g)
-    return _dp.warp_objective(np.ascontiguousarray(b), w, cum,
+    w, cum, d = spline
+    return _dp.warp_objective(np.ascontiguousarray(b), w, cum, d,
                               np.asarray(u, dtype=np.float64), periodic, False,
                               np.empty(len(u)), -np.inf)
 
@@ -226,13 +307,28 @@ def warp_cos(b: np.ndarray, g: np.ndarray, u: np.ndarray, periodic: bool) -> flo
 @dataclass(frozen=True, eq=False)
 class Prepared:
     """Per-curve data reused by every pair: unit SRV q (M, n) (projected onto C^c when closed),
-    for closed curves its real FFT along time (M//2+1, n), and the unit SRV of the curve
-    blurred by REFINE_SMOOTHING cells (M, n).  Plain arrays: picklable, no global state."""
+    for closed curves its real FFT along time (M//2+1, n), the unit SRV of the curve
+    blurred by REFINE_SMOOTHING cells (M, n), and the spline :func:`_tangents` (M+1, n) of
+    both (computed when not given).  Plain arrays: picklable, no global state."""
 
     q: np.ndarray
     closed: bool
     spectrum: np.ndarray | None
     smooth: np.ndarray
+    tangents: np.ndarray | None = None
+    smooth_tangents: np.ndarray | None = None
+
+    def __post_init__(self):
+        for name, curve in (("tangents", self.q), ("smooth_tangents", self.smooth)):
+            if getattr(self, name) is None:
+                d = _tangents(curve, self.closed)
+                d.setflags(write=False)
+                object.__setattr__(self, name, d)
+
+    def splines(self) -> tuple[tuple, tuple]:
+        """The :func:`_spline` data of q and of smooth (built from the stored tangents)."""
+        return (_spline(self.q, self.closed, self.tangents),
+                _spline(self.smooth, self.closed, self.smooth_tangents))
 
 
 @dataclass(frozen=True, eq=False)
@@ -268,7 +364,7 @@ def _blurred(q: np.ndarray, sigma: float, closed: bool) -> np.ndarray:
 
     from mocapgeo.manifold import curves
 
-    _, cum = _velocities(q)
+    _, cum = _nodes(q)
     points = cum[:-1] if closed else cum
     blurred = gaussian_filter1d(points / q.shape[0], sigma, axis=0,
                                 mode="wrap" if closed else "nearest")
@@ -287,10 +383,12 @@ def _start_candidates(pb: Prepared, pg: Prepared, count: int) -> np.ndarray:
     return peaks[order[:count]]
 
 
-def _finish(b: np.ndarray, g: np.ndarray, u: np.ndarray, closed: bool) -> Alignment:
-    """Alignment for knots u (M+1,) in cells of g (the last one u_0 + M when closed)."""
+def _finish(b: np.ndarray, pg: Prepared, spline: tuple, u: np.ndarray) -> Alignment:
+    """Alignment onto b (M, n) for knots u (M+1,) in cells of g (the last one u_0 + M when
+    closed); spline: g's :func:`_spline` data."""
+    g, closed = pg.q, pg.closed
     m = g.shape[0]
-    q = _act_knots(g, u, periodic=closed)
+    q = _act_knots(g, u, closed, spline)
     q = closed_mod.project(q) if closed else sphere.normalize(q)
     c = float(sphere.angle_cos(b, q))
     if closed:
@@ -319,17 +417,17 @@ def _inner(pb: Prepared, pg: Prepared) -> np.ndarray:
     return _dp.inner_matrix(np.ascontiguousarray(pb.q), np.ascontiguousarray(pg.q.T))
 
 
-def _dp_starts(pb: Prepared, pg: Prepared, s: np.ndarray, starts: np.ndarray, max_step: int
-               ) -> list[tuple[float, np.ndarray]]:
+def _dp_starts(pb: Prepared, pg: Prepared, spline: tuple, s: np.ndarray, starts: np.ndarray,
+               max_step: int) -> list[tuple[float, np.ndarray]]:
     """(cos on the curves, knots (M+1,) in cells of g) of the DP warp from each start shift;
     s = b g^T (M, M).  g started at shift k has the inner matrix of s's columns rolled by k
-    (bit for bit what :func:`dp_warp` would compute)."""
+    (bit for bit what :func:`dp_warp` would compute); spline: g's :func:`_spline` data."""
     b, g = pb.q, pg.q
     m = g.shape[0]
     out = []
     for k in starts:
         u = int(k) + _dp_on_inner(np.roll(s, -int(k), axis=1), max_step) * m
-        out.append((warp_cos(b, g, u, pb.closed), u))
+        out.append((_cos(b, spline, u, pb.closed), u))
     return out
 
 
@@ -339,29 +437,31 @@ def _promising(staged: list, margin: float) -> list:
     return [t for t in staged if t[0] >= top - margin]
 
 
-def _blur_stage(pb: Prepared, pg: Prepared, u: np.ndarray, refine: int
+def _blur_stage(pb: Prepared, splines: tuple[tuple, tuple], u: np.ndarray, refine: int
                 ) -> tuple[float, np.ndarray]:
-    """Knots u refined on the blurred curves (Gauss-Newton only), with their cos on the curves."""
+    """Knots u refined on the blurred curves (Gauss-Newton only), with their cos on the curves;
+    splines: g's (:meth:`Prepared.splines`)."""
     if refine:
-        u, _ = refine_knots(pb.smooth, pg.smooth, u, pb.closed, refine, sweeps=0)
-    return warp_cos(pb.q, pg.q, u, pb.closed), u
+        u, _ = _refine(pb.smooth, splines[1], u, pb.closed, refine, 0, BLUR_TOL)
+    return _cos(pb.q, splines[0], u, pb.closed), u
 
 
-def _conclude(pb: Prepared, pg: Prepared, knots: list[tuple[float, np.ndarray]]
+def _conclude(pb: Prepared, pg: Prepared, spline: tuple, knots: list[tuple[float, np.ndarray]]
               ) -> Alignment:
-    """The best of the knots (cos, u) and of no alignment, finished (never worse than none)."""
+    """The best of the knots (cos, u) and of no alignment, finished (never worse than none);
+    spline: g's :func:`_spline` data."""
     b, g = pb.q, pg.q
     m = g.shape[0]
     ident = np.arange(m + 1, dtype=np.float64)
     best_u = ident
-    best_f = warp_cos(b, g, ident, pb.closed)
+    best_f = _cos(b, spline, ident, pb.closed)
     for f, u in knots:
         if f > best_f:
             best_u, best_f = u, f
-    best = _finish(b, g, best_u, pb.closed)
+    best = _finish(b, pg, spline, best_u)
     if best.cos >= float(sphere.angle_cos(b, g)):
         return best
-    return _finish(b, g, ident, pb.closed)                # never worse than no alignment
+    return _finish(b, pg, spline, ident)                  # never worse than no alignment
 
 
 def _starts(pb: Prepared, pg: Prepared, candidates: int) -> np.ndarray:
@@ -376,17 +476,18 @@ def _align(pb: Prepared, pg: Prepared, max_step: int, candidates: int, refine: i
     """g aligned to b; inner: S = b g^T (M, M) if already computed (bit for bit the same)."""
     _check_pair(pb, pg)
     s = _inner(pb, pg) if inner is None else inner
-    dps = _dp_starts(pb, pg, s, _starts(pb, pg, candidates), max_step)
+    splines = pg.splines()
+    dps = _dp_starts(pb, pg, splines[0], s, _starts(pb, pg, candidates), max_step)
     # first on the blurred curves (a smoother landscape), from the promising DP warps only
-    staged = [_blur_stage(pb, pg, u, refine) for _, u in _promising(dps, START_MARGIN)]
+    staged = [_blur_stage(pb, splines, u, refine) for _, u in _promising(dps, START_MARGIN)]
     staged.sort(key=lambda t: -t[0])
     done = []
     for i, (f, u) in enumerate(staged):
         # then on the curves, with the sweeps: the best few, if near the best
         if refine and i < REFINED_STARTS and f >= staged[0][0] - REFINE_MARGIN:
-            u, f = refine_knots(pb.q, pg.q, u, pb.closed, refine)
+            u, f = _refine(pb.q, splines[0], u, pb.closed, refine, None)
         done.append((f, u))
-    return _conclude(pb, pg, done)
+    return _conclude(pb, pg, splines[0], done)
 
 
 def align(b: np.ndarray, g: np.ndarray, closed: bool = False, max_step: int = MAX_STEP,

@@ -10,13 +10,18 @@ Pipeline (:func:`blend`):
    heading) + root height / (skeleton height x ``HEIGHT_PER_RADIAN``): root height is blended
    like an angle.  B's angle columns are moved by whole turns to lie within half a turn of A's.
 2. **Curves.**  Time is rescaled to [0, 1] (MATH.md s.2): both curves are resampled to the same
-   M segments (default: A's own, so s = 0 gives A back exactly), SRV-mapped and normalized.
+   M segments (default: A's own, so s = 0 gives A back exactly) and split into their movement
+   (Gaussian low-pass, ``DETAIL_SMOOTHING_S``) and the detail above it (capture noise); the
+   movement is SRV-mapped and normalized (:func:`split_detail` says why).
 3. **Geodesic.**  ``open``: slerp on C^o.  ``closed``: both SRVs projected onto C^c, then the
    path-straightening geodesic.  ``shape``: B aligned to A over start point and warp
-   (``reparam.align``), then the closed geodesic.  ``linear`` (the baseline): the curves
-   themselves are mixed, (1 - s) c_A + s c_B, at equal normalized time.
+   (``reparam.align`` on the raw curves, the warp smoothed), then the closed geodesic.  The
+   details are mixed linearly, (1 - s) d_A + s d_B (B's at its aligned times).  ``linear``
+   (the baseline): the curves themselves are mixed, (1 - s) c_A + s c_B, at equal normalized
+   time.
 4. **Back to a motion.**  The blend point is inverted with the interpolated length and start
-   point (B's start taken at its aligned start point), resampled to the blend's duration
+   point (B's start taken at its aligned start point), plus the mixed detail, resampled to
+   the blend's duration
    (A's and B's interpolated) at the output frame time; the root path is rebuilt from the
    blended local path and heading (B's read at its aligned times) and fitted to the feet
    (:func:`rootblend.fit_to_feet`); position channels of other joints are mixed linearly at
@@ -55,6 +60,12 @@ CYCLE_PAIRS = ((1, 1), (1, 2), (2, 1))
 MATCH_SAMPLES = 100
 #: standard deviation (periods) of the Gaussian that smooths B's alignment warp
 WARP_SMOOTHING = 0.03
+#: standard deviation (seconds) of the low-pass that splits each curve into the movement the
+#: geometry sees and its detail (capture noise), which is mixed linearly (0: no split);
+#: 1/60 s has half power at 8 Hz, the usual cut-off for human movement
+DETAIL_SMOOTHING_S = 1.0 / 60.0
+#: a narrower low-pass (samples) is the identity (and too narrow for scipy's kernel)
+MIN_DETAIL_SIGMA = 1e-3
 #: the foot fit fades out over this much of s next to s = 0 and s = 1
 FIT_RAMP = 0.1
 #: fewest frames of a clip
@@ -279,7 +290,9 @@ class Geometry:
     """The two curves on a common grid and the path between them.
 
     ca, cb: curves (N, n) on m segments (cb as used: turned, and aligned in shape space);
-    srv_a, srv_b: SRVCurve of each (unit q, length, start); closed: loop blends;
+    srv_a, srv_b: SRVCurve of each one's smooth part (unit q, length, start); detail_a,
+    detail_b: (N, n) what the smooth parts leave out (B's at its aligned times), so that
+    srv_a.curve() + detail_a is A (B likewise); closed: loop blends;
     shift, phi: B's aligned clip time gamma(t) = shift + phi(t) (phi (m+1,)); path: (K+1, m, n)
     geodesic points or None (open slerp / linear); length: geodesic length (radians);
     info: convergence details.
@@ -289,6 +302,8 @@ class Geometry:
     cb: np.ndarray
     srv_a: curves.SRVCurve
     srv_b: curves.SRVCurve
+    detail_a: np.ndarray
+    detail_b: np.ndarray
     closed: bool
     shift: float
     phi: np.ndarray
@@ -334,21 +349,30 @@ def geometry(a: Clip, b: Clip, space: str, m: int, s_values, linear: bool | str 
     ca = resample_clip(a, m)
     n_angles = ca.shape[1] - (1 if a.root is not None else 0)   # all but the height column
     cb = match_turns(resample_clip(b, m), ca, n_angles)
-    sa = clip_srv(ca, closed, a)
-    sb = clip_srv(cb, closed, b)
     phi = reparam.identity(m)
     shift = 0.0
     info: dict = {"space": space, "samples": m}
+    zero = np.zeros_like(ca)
     if linear and not (linear == "aligned" and space == "shape"):
         info["method"] = "linear"
-        return Geometry(ca, cb, sa, sb, closed, shift, phi, None, _rms(ca, cb), info)
+        sa, sb = clip_srv(ca, closed, a), clip_srv(cb, closed, b)
+        return Geometry(ca, cb, sa, sb, zero, zero, closed, shift, phi, None, _rms(ca, cb),
+                        info)
+    smooth_a, detail_a = split_detail(ca, closed, DETAIL_SMOOTHING_S * m / a.duration)
+    smooth_b, detail_b = split_detail(cb, closed, DETAIL_SMOOTHING_S * m / b.duration)
+    sa = clip_srv(smooth_a, closed, a)
+    sb = clip_srv(smooth_b, closed, b)
     qa, qb = sa.q, sb.q
     if closed:
         qa, pa = cc.project(qa, info=True)
         qb, pb = cc.project(qb, info=True)
         info["projection_residual"] = max(pa["residual"], pb["residual"])
     if space == "shape":
-        al = reparam.align(qa, qb, closed=True)
+        # the warp is found on the raw curves: their sharp events (a foot striking the
+        # ground) fix the gait phase; aligning the smooth parts moves 16_31 / 16_55 by 0.07
+        # periods and doubles the foot skating of its s = 0.5 blend
+        al = reparam.align(cc.project(clip_srv(ca, True, a).q),
+                           cc.project(clip_srv(cb, True, b).q), closed=True)
         phi, shift = smooth_warp(np.asarray(al.phi), float(al.shift), WARP_SMOOTHING)
         if shift > 0.5:
             shift -= 1.0          # the nearer of the two lifts keeps B's root times small
@@ -360,14 +384,18 @@ def geometry(a: Clip, b: Clip, space: str, m: int, s_values, linear: bool | str 
         if linear:
             info["method"] = "linear-aligned"
             cb = curves.evaluate(cb, shift + phi[:-1], True, RESAMPLE_KIND)
-            return Geometry(ca, cb, sa, sb, closed, shift, phi, None, _rms(ca, cb), info)
-        # B's curve started at its aligned start point (its start c_0 for the inverse)
+            return Geometry(ca, cb, sa, sb, zero, zero, closed, shift, phi, None, _rms(ca, cb),
+                            info)
+        # B's detail at its aligned times; its smooth curve's start at its aligned start
+        detail_b = curves.evaluate(detail_b, shift + phi[:-1], True, RESAMPLE_KIND)
+        smooth_b = curves.evaluate(smooth_b, shift + curves.sample_times(m, True), True,
+                                   RESAMPLE_KIND)
         cb = curves.evaluate(cb, shift + curves.sample_times(m, True), True, RESAMPLE_KIND)
-    sb = curves.SRVCurve(qb, sb.length, cb[0], closed)
+    sb = curves.SRVCurve(qb, sb.length, smooth_b[0], closed)
     sa = sa.with_q(qa)
     if not closed:
         info["method"] = "slerp"
-        return Geometry(ca, cb, sa, sb, closed, shift, phi, None,
+        return Geometry(ca, cb, sa, sb, detail_a, detail_b, closed, shift, phi, None,
                         float(sphere.distance(qa, qb)), info)
     k = path_segments(s_values)
     geo = geodesic.path_straighten(qa, qb, closed=True, k=k)
@@ -375,7 +403,28 @@ def geometry(a: Clip, b: Clip, space: str, m: int, s_values, linear: bool | str 
     info["path"] = {"segments": k, "iterations": geo.iterations, "converged": geo.converged,
                     "energy_first": float(geo.energies[0]), "energy_last": float(geo.energies[-1]),
                     "gradient": geo.gradient}
-    return Geometry(ca, cb, sa, sb, closed, shift, phi, geo.path, float(geo.length), info)
+    return Geometry(ca, cb, sa, sb, detail_a, detail_b, closed, shift, phi, geo.path,
+                    float(geo.length), info)
+
+
+def split_detail(c: np.ndarray, closed: bool, sigma: float) -> tuple[np.ndarray, np.ndarray]:
+    """(smooth, detail) of a curve c (N, n): a Gaussian low-pass of ``sigma`` samples
+    (periodic for loops) and the rest, smooth + detail = c.
+
+    The SRV map sees capture noise as shape: q = v / sqrt|v| weighs small fast wiggles
+    strongly, so on raw takes noise that the two takes do not share makes them look far apart
+    (16_15 / 16_35 aligned: 1.30 rad raw, 1.11 low-passed at 1/60 s).  A point of the sphere
+    geodesic at angle theta from its ends keeps what they share at 1/cos(theta/2) of the
+    chord (1.25 at 1.3 rad), so the blend moves more than its inputs would at its pace, and
+    it keeps the unshared noise at full energy where averaging halves it.  The geometry works
+    on the smooth part; the detail is mixed linearly, as averaging suits noise.
+    """
+    if sigma < MIN_DETAIL_SIGMA:
+        return np.array(c), np.zeros_like(c)
+    from scipy.ndimage import gaussian_filter1d
+
+    smooth = gaussian_filter1d(c, sigma, axis=0, mode="wrap" if closed else "nearest")
+    return smooth, c - smooth
 
 
 def _rms(ca: np.ndarray, cb: np.ndarray) -> float:
@@ -427,7 +476,8 @@ def blend_curve(g: Geometry, s: float, linear: bool | str = False) -> np.ndarray
         q = point_on_path(g.path, s, g.closed)
     length = (1.0 - s) * g.srv_a.length + s * g.srv_b.length
     start = (1.0 - s) * g.srv_a.start + s * g.srv_b.start
-    return curves.SRVCurve(q, max(length, 0.0), start, g.closed).curve()
+    smooth = curves.SRVCurve(q, max(length, 0.0), start, g.closed).curve()
+    return smooth + (1.0 - s) * g.detail_a + s * g.detail_b
 
 
 def output_frames(duration: float, frame_time: float, closed: bool) -> int:

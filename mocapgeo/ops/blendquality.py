@@ -37,10 +37,18 @@ Jerk (all joints, or the foot points), with x_p resampled to ``COMMON_RATE``:
   adding a constant travel velocity.  A motion does not score better by moving less: halving
   the amplitude halves both numerator and denominator.  A point going round a circle k times
   in T scores (2 pi k)^2 (the low-pass damps speed and jerk of one frequency alike).
+- **motion_speed** = mean|v_p - vbar_p| (units/s), the denominator above: how much the take
+  moves besides its travel.  The raw jerks scale with it; a blend that cancels out-of-phase
+  movement (the linear blend) moves less and so has less raw jerk.
+
+**jerk_bands** splits the RMS jerk of a loop by frequency (FFT of the points relative to the
+root's horizontal position, taken as periodic): it tells movement-band jerk from added high
+frequencies.
 """
 
 from __future__ import annotations
 
+import itertools
 from functools import lru_cache
 
 import numpy as np
@@ -188,12 +196,14 @@ def _smooth_derivatives(grid: np.ndarray) -> tuple[np.ndarray, np.ndarray] | Non
 
 
 def jerk_measures(positions: np.ndarray, frame_time: float) -> dict:
-    """{'jerk', 'jerk_smooth' (units/s^3), 'jerk_dimless' (1)} of (F, P, 3) world positions.
+    """{'jerk', 'jerk_smooth' (units/s^3), 'jerk_dimless' (1), 'motion_speed' (units/s)} of
+    (F, P, 3) world positions.
 
     See the module docstring for the formulas; all 0 when the take is too short.
     """
     grid = common_grid(np.asarray(positions, dtype=np.float64), frame_time)
-    out = {"jerk": _raw_jerk(grid), "jerk_smooth": 0.0, "jerk_dimless": 0.0}
+    out = {"jerk": _raw_jerk(grid), "jerk_smooth": 0.0, "jerk_dimless": 0.0,
+           "motion_speed": 0.0}
     deriv = _smooth_derivatives(grid)
     if deriv is None:
         return out
@@ -203,7 +213,33 @@ def jerk_measures(positions: np.ndarray, frame_time: float) -> dict:
     duration = (len(positions) - 1) * frame_time
     out["jerk_smooth"] = rms_j
     out["jerk_dimless"] = duration ** 2 * rms_j / moving if moving > 0 else 0.0
+    out["motion_speed"] = moving
     return out
+
+
+def jerk_bands(positions: np.ndarray, frame_time: float, edges) -> np.ndarray:
+    """RMS jerk (units/s^3) of (F, P, 3) world positions of a loop in frequency bands.
+
+    edges: (B+1,) increasing band edges in Hz; returns (B,).  The positions are taken
+    relative to the first point's horizontal position (the root: no travel) and as one period
+    of a periodic signal; by Parseval the squares of all bands (edges 0 .. Nyquist) add up to
+    the mean squared spectral jerk.
+    """
+    p = np.asarray(positions, dtype=np.float64)
+    rel = p - p[:, :1] * np.array([1.0, 0.0, 1.0])
+    n = len(rel)
+    spec = np.fft.rfft(rel - rel.mean(axis=0), axis=0)
+    freq = np.fft.rfftfreq(n, frame_time)
+    # one-sided spectrum: interior bins count twice (Parseval)
+    weight = np.full(len(freq), 2.0)
+    weight[0] = 1.0
+    if n % 2 == 0:
+        weight[-1] = 1.0
+    power = weight * np.sum(np.abs(spec) ** 2, axis=(1, 2)) * (2 * np.pi * freq) ** 6 / n ** 2
+    power /= p.shape[1]
+    e = np.asarray(edges, dtype=np.float64)
+    return np.array([np.sqrt(power[(freq >= lo) & (freq < hi)].sum())
+                     for lo, hi in itertools.pairwise(e)])
 
 
 def jerk(motion: Motion, positions: np.ndarray | None = None) -> float:
@@ -220,8 +256,8 @@ def dimensionless_jerk(motion: Motion, positions: np.ndarray | None = None) -> f
 
 def quality(motion: Motion) -> dict:
     """All measures, one FK pass: foot_skating, foot_slide, foot_skating_take_floor (one floor
-    for all foot points, the former rule), jerk, jerk_smooth, jerk_dimless and
-    foot_jerk, foot_jerk_smooth, foot_jerk_dimless (the jerk measures of the foot points)."""
+    for all foot points, the former rule), jerk, jerk_smooth, jerk_dimless, motion_speed and
+    the same with prefix foot_ (the jerk measures of the foot points)."""
     pos = world_positions(motion)
     out = {"foot_skating": foot_skating(motion, pos), "foot_slide": foot_slide(motion, pos),
            "foot_skating_take_floor": foot_skating(motion, pos, floor="take")}

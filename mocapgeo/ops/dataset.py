@@ -1,16 +1,18 @@
 """A set of motions as prepared curves: parse, select channels, resample to M, prepare per metric.
 
-    CurveOptions(samples, channels, root_weight, heading_weight)
+    CurveOptions(samples, channels, root_weight, heading_weight, route_weight, features)
                                              what a curve is made of (part of every cache key)
     heading(motion) -> (F,)                  the root's heading about the vertical, unwrapped
+    route(motion) -> (F, 2)                  the root's path on the ground, start frame, heights
     CurveSet                                 names, file sha256s, content keys, curves (N, M+1, n)
     load_set(paths, options, ...) -> CurveSet
-    prepare(curves, metric) -> (N, ...)      per-metric arrays that the pair functions read
+    prepare(curves, metric, route_weight) -> (N, ...) or Routed
+                                             per-metric arrays that the pair functions read
     save_index(cs, path) / load_index(path)  the ``mocapgeo index`` file (.npz, no pickle)
 
 A curve is the motion's angle channels in radians, unwrapped (MATH.md s.1), resampled on the
 rescaled time axis [0, 1] to M + 1 points (M segments), so that clips of any length and frame
-rate compare on the same grid.  Root translation is never part of it.
+rate compare on the same grid.  Root translation enters only through the route (below).
 
 With ``heading_weight`` > 0 the curve gets one more column: the root's heading (its yaw about
 the vertical ``UP_AXIS``), computed from the root's world rotation by forward kinematics, so it
@@ -20,6 +22,15 @@ The heading of a rotation R is the angle h of the rotation about the vertical ne
 angle of the sum of the root's local z axis projected on the ground and its local x axis
 projected and turned by -90 degrees, so it stays defined when either axis tilts to vertical
 (it is undefined only for a body upside down and turned half round, a measure-zero set).
+
+With ``route_weight`` > 0 the curve ends with ``ROUTE_DIMS`` more columns: the :func:`route`,
+the path of the root on the ground from its first frame, turned so that the initial heading
+points forward and divided by the skeleton's height.  It is compared apart from the rest
+(:func:`prepare`, :class:`Routed`): the distance of two motions is
+sqrt(d(rest)^2 + (route_weight * d_route)^2), d_route the L2 distance of the routes' SRVs (the
+elastic distance of the two paths, translation removed, no warp).  So where a take starts,
+which way it faces and how tall the actor is do not matter, and the route does not share the
+unit normalisation of the joint curves (which would trade the gait for the path).
 """
 
 from __future__ import annotations
@@ -35,6 +46,13 @@ from mocapgeo.errors import MocapError
 
 #: channel selections: joint rotations only, or with the root's rotation
 CHANNELS = ("joints", "rotations")
+#: what a joint contributes: its Euler channels as the file has them, or the rotation vector of
+#: its local rotation C E C^-1 (convention-free: mocapgeo.skeleton.features)
+FEATURES = ("euler", "rotvec")
+#: default joint features of the SRV metrics and the index: rotvec scores as euler does on
+#: subject 16 and is exactly the same for any ASF calibration (axis) or Euler order, as another
+#: subject's files have (bench/experiments/cross_subject.py); l2 keeps the paper's Euler angles
+DEFAULT_FEATURES = "rotvec"
 #: default number of segments of the resampled curves (the paper's scale)
 DEFAULT_SAMPLES = 100
 #: fewest segments a curve may have (the DP warp and the FFT shift need a few)
@@ -44,15 +62,21 @@ MIN_FRAMES = 2
 #: largest closure residual |G(q)| accepted after projecting onto C^c
 CLOSURE_TOL = 1e-8
 #: tag and layout version of the index file; bump when its arrays change meaning
-INDEX_TAG = "mocapgeo-index-2"
+INDEX_TAG = "mocapgeo-index-3"
 #: the vertical axis of the world frame (CMU ASF and BVH files are y-up); heading turns about it
 UP_AXIS = "y"
 #: default channel selection: joint rotations; the root's Euler channels are convention-specific,
 #: its heading column (below) carries the turn instead (bench/experiments/subject16_heading.py)
 DEFAULT_CHANNELS = "joints"
 #: default weight of the heading column (radians of joint angle per radian of heading); 0 = off.
-#: Chosen on CMU subject 16 in the middle of the flat region 2..10 (see docs/sections/cluster.md)
+#: Chosen on CMU subject 16 in the middle of the flat region 2..10 (README, "make paper")
 DEFAULT_HEADING_WEIGHT = 5.0
+#: columns of the route: forward and sideways on the ground, in skeleton heights
+ROUTE_DIMS = 2
+#: default weight of the route term (distance units per unit of route SRV distance); 0 = off.
+#: Chosen on subject 16 on the walks and checked on the runs, and the other way round: the
+#: middle of 0.2..0.3, where every linkage stays exact (bench/experiments/subject16_route.py)
+DEFAULT_ROUTE_WEIGHT = 0.25
 #: bytes read at a time when hashing a file
 HASH_CHUNK = 1 << 20
 
@@ -66,13 +90,18 @@ class CurveOptions:
     'rotations'), i.e. a weighted Euclidean metric on joint space in which turning the whole
     body by one radian counts as much as ``root_weight`` radians of one joint;
     heading_weight: factor on the extra heading column (:func:`heading`, any channels), 0 =
-    no heading column.
+    no heading column; route_weight: factor on the route term (:func:`route`, compared apart
+    from the other columns), 0 = no route columns; features: 'euler' (the joints' Euler
+    channels) or 'rotvec' (each joint's local rotation as a rotation vector, 3 columns a joint,
+    the same whatever the file's axes and Euler orders).
     """
 
     samples: int = DEFAULT_SAMPLES
     channels: str = DEFAULT_CHANNELS
     root_weight: float = 1.0
     heading_weight: float = DEFAULT_HEADING_WEIGHT
+    route_weight: float = DEFAULT_ROUTE_WEIGHT
+    features: str = DEFAULT_FEATURES
 
     def __post_init__(self):
         if int(self.samples) < MIN_SAMPLES:
@@ -86,9 +115,16 @@ class CurveOptions:
         hw = float(self.heading_weight)
         if not (np.isfinite(hw) and hw >= 0):
             raise MocapError(f"--heading-weight must be 0 or positive, not {self.heading_weight}")
+        if self.features not in FEATURES:
+            raise MocapError(f"unknown joint features {self.features!r} (known: "
+                             f"{', '.join(FEATURES)})")
+        rw = float(self.route_weight)
+        if not (np.isfinite(rw) and rw >= 0):
+            raise MocapError(f"--route-weight must be 0 or positive, not {self.route_weight}")
         object.__setattr__(self, "samples", int(self.samples))
         object.__setattr__(self, "root_weight", w)
         object.__setattr__(self, "heading_weight", hw + 0.0)
+        object.__setattr__(self, "route_weight", rw + 0.0)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -169,7 +205,8 @@ def content_key(file_sha: str, skeleton_sha: str, options: CurveOptions) -> str:
     from mocapgeo import __version__
 
     text = (f"{file_sha}|{skeleton_sha}|{options.samples}|{options.channels}|"
-            f"{options.root_weight!r}|{options.heading_weight!r}|{__version__}")
+            f"{options.root_weight!r}|{options.heading_weight!r}|{options.route_weight!r}|"
+            f"{options.features}|{__version__}")
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -205,9 +242,35 @@ def heading(motion) -> np.ndarray:
     return np.unwrap(h)
 
 
+def route(motion) -> np.ndarray:
+    """(F, ROUTE_DIMS) the root's path on the ground: (forward, sideways) from its first frame.
+
+    The root's world position (forward kinematics, so any channel convention) minus its first
+    frame's, projected on the ground plane, turned by minus the first frame's :func:`heading`
+    (the actor starts facing forward) and divided by the skeleton's height (dimensionless: a
+    tall and a short actor walking the same route alike).  A straight walk runs along the
+    first column; a 90-degree turn ends along the second.
+    """
+    from mocapgeo.skeleton.kinematics import skeleton_height, world_transforms
+
+    height = skeleton_height(motion.skeleton)
+    if not (np.isfinite(height) and height > 0):
+        raise MocapError("the skeleton has no height to measure its route by",
+                         motion.source or None)
+    p = world_transforms(motion)[1][:, 0]
+    u = "xyz".index(UP_AXIS)
+    a, b = (u + 1) % 3, (u + 2) % 3          # forward at heading 0, and the way it turns to
+    da, db = p[:, a] - p[0, a], p[:, b] - p[0, b]
+    h0 = heading(motion)[0]
+    c, s = np.cos(h0), np.sin(h0)
+    return np.column_stack([c * da + s * db, c * db - s * da]) / height
+
+
 def motion_curve(motion, options: CurveOptions) -> np.ndarray:
-    """(M+1, n) radians: the motion's selected angle channels, unwrapped, time-rescaled; with
-    ``heading_weight`` > 0 the weighted :func:`heading` is the last column (n = channels + 1)."""
+    """(M+1, n) radians: the motion's selected angle channels, unwrapped, time-rescaled (with
+    ``features`` 'rotvec' the joints' rotation vectors replace their Euler channels); with
+    ``heading_weight`` > 0 the weighted :func:`heading` is the next column; with
+    ``route_weight`` > 0 the (unweighted) :func:`route` fills the last ``ROUTE_DIMS``."""
     from mocapgeo.manifold.curves import resample
 
     cols = channel_columns(motion.skeleton, options.channels)
@@ -217,12 +280,22 @@ def motion_curve(motion, options: CurveOptions) -> np.ndarray:
     if motion.n_frames < MIN_FRAMES:
         raise MocapError(f"has {motion.n_frames} frame(s); a curve needs at least {MIN_FRAMES}",
                          motion.source or None)
-    angles = motion.angles(cols)
-    if options.channels == "rotations" and options.root_weight != 1.0:
-        root = np.isin(cols, motion.skeleton.columns("root_rotation"))
-        angles[:, root] *= options.root_weight
+    if options.features == "rotvec":
+        from mocapgeo.skeleton.features import joint_rotation_vectors
+
+        angles = joint_rotation_vectors(motion)
+        if options.channels == "rotations":
+            root = motion.angles(motion.skeleton.columns("root_rotation"))
+            angles = np.column_stack([options.root_weight * root, angles])
+    else:
+        angles = motion.angles(cols)
+        if options.channels == "rotations" and options.root_weight != 1.0:
+            root = np.isin(cols, motion.skeleton.columns("root_rotation"))
+            angles[:, root] *= options.root_weight
     if options.heading_weight > 0:
         angles = np.column_stack([angles, options.heading_weight * heading(motion)])
+    if options.route_weight > 0:
+        angles = np.column_stack([angles, route(motion)])
     return resample(angles, options.samples)
 
 
@@ -292,16 +365,48 @@ def load_set(paths: Sequence[str], options: CurveOptions, asf: str | None = None
 
 # -- per-metric preparation --------------------------------------------------------------------
 
-def prepare(curves: np.ndarray, metric: str):
+@dataclass(frozen=True, eq=False)
+class Routed:
+    """Prepared curves whose last ``ROUTE_DIMS`` columns are a route, kept apart.
+
+    main: the per-metric data of the other columns (as :func:`prepare` gives without a route);
+    route: (N, M, ROUTE_DIMS) SRVs of the routes (not normalised); weight: route_weight.
+    """
+
+    main: object
+    route: np.ndarray
+    weight: float
+
+    def __len__(self) -> int:
+        return len(self.route)
+
+
+def route_distance(qa: np.ndarray, qb: np.ndarray) -> float:
+    """L2 distance on [0, 1] of two (M, ROUTE_DIMS) route SRVs: the elastic distance of the
+    two paths (translation removed, no warp), in sqrt(skeleton heights)."""
+    d2 = np.sum((np.asarray(qa) - np.asarray(qb)) ** 2, axis=1)
+    return float(np.sqrt(np.mean(d2)))
+
+
+def prepare(curves: np.ndarray, metric: str, route_weight: float = 0.0):
     """Per-metric data of (N, M+1, n) curves, indexable by curve: what the pair functions read.
 
     l2: the curves themselves (N, M+1, n); open: unit SRVs (N, M, n); closed: unit SRVs
     projected onto the closed curves C^c (N, M, n); shape: a list of N
     :class:`mocapgeo.manifold.reparam.Prepared` (projected SRV and its spectrum).
+    route_weight > 0 (the curves' options): the last ``ROUTE_DIMS`` columns are a route; the
+    result is then a :class:`Routed` of the above for the other columns and the routes' SRVs.
     Each curve is prepared on its own (the result never depends on the set it is in).
     Raises MocapError naming the index of a curve that cannot be prepared (e.g. no motion).
     """
     curves = np.asarray(curves, dtype=np.float64)
+    if route_weight > 0:
+        if curves.ndim != 3 or curves.shape[2] <= ROUTE_DIMS:
+            raise MocapError(f"curves of shape {curves.shape} hold no route columns")
+        from mocapgeo.manifold.curves import srv
+
+        routes = np.stack([srv(c) for c in curves[:, :, -ROUTE_DIMS:]])
+        return Routed(prepare(curves[:, :, :-ROUTE_DIMS], metric), routes, float(route_weight))
     if metric == "l2":
         return curves.copy()
     from mocapgeo.manifold import closed
@@ -341,7 +446,8 @@ def save_index(cs: CurveSet, path: str) -> None:
         keys=np.array(cs.keys, dtype=str), curves=cs.curves,
         samples=np.array(cs.options.samples), channels=np.array(cs.options.channels),
         root_weight=np.array(cs.options.root_weight),
-        heading_weight=np.array(cs.options.heading_weight))
+        heading_weight=np.array(cs.options.heading_weight),
+        route_weight=np.array(cs.options.route_weight), features=np.array(cs.options.features))
     write_bytes(path, buf.getvalue())
 
 
@@ -353,7 +459,8 @@ def load_index(path: str) -> CurveSet:
                 raise MocapError(f"not a mocapgeo index (expected {INDEX_TAG}; rebuild it with"
                                  " 'mocapgeo index')", path)
             options = CurveOptions(int(z["samples"]), str(z["channels"]),
-                                   float(z["root_weight"]), float(z["heading_weight"]))
+                                   float(z["root_weight"]), float(z["heading_weight"]),
+                                   float(z["route_weight"]), str(z["features"]))
             return CurveSet(tuple(z["names"].tolist()), tuple(z["paths"].tolist()),
                             tuple(z["sha256"].tolist()), tuple(z["keys"].tolist()),
                             z["curves"], options)

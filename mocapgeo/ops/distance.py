@@ -7,7 +7,13 @@ Metrics (MATH.md s.3-6, the paper's Sec. 4.3), all on curves resampled to M segm
     closed  geodesic length on the closed curves C^c, both projected (path-straightening)
     shape   motion space: closed curves, optimal over start point and warp
 
-    options(metric, samples, channels=None, root_weight=1, heading_weight=None) -> DistanceOptions
+With a route (``route_weight`` > 0, the default of every metric but l2) the distance is
+sqrt(d^2 + (route_weight * d_route)^2): the metric's distance of the angle curves and the
+elastic distance of the root's two paths on the ground (:func:`mocapgeo.ops.dataset.route`),
+the product of the two spaces.
+
+    options(metric, samples, channels=None, root_weight=1, heading_weight=None,
+            route_weight=None, features=None) -> DistanceOptions
     distance_matrix(inputs, opts, jobs=1, cache=None, ...) -> DistanceMatrix
     nearest(probe, inputs, k, opts, ...) -> (probe name, names, distances)
     compute_pairs(curve_set, pairs, opts, ...) -> (P,) distances
@@ -32,10 +38,14 @@ import numpy as np
 from mocapgeo.errors import MocapError
 from mocapgeo.ops.dataset import (
     DEFAULT_CHANNELS,
+    DEFAULT_FEATURES,
     DEFAULT_HEADING_WEIGHT,
+    DEFAULT_ROUTE_WEIGHT,
     DEFAULT_SAMPLES,
     CurveOptions,
     CurveSet,
+    Routed,
+    route_distance,
 )
 
 METRICS = ("l2", "open", "closed", "shape")
@@ -78,9 +88,10 @@ def default_channels(metric: str) -> str:
 
     Joint rotations for every metric.  l2 compares angles themselves, so the root's rotation
     (which differs between takes by where the actor faced) would swamp it.  The SRV metrics see
-    the turns through the heading column (:func:`default_heading_weight`), which replaces the
-    root's Euler channels: it means the same for every file convention, and with it ``shape``
-    clusters subject 16 exactly with all four linkages (bench/experiments/subject16_heading.py).
+    the root's turns and stops through the heading column and the route term
+    (:func:`default_heading_weight`, :func:`default_route_weight`), which replace the root's
+    Euler channels: they mean the same for every file convention
+    (bench/experiments/subject16_heading.py, subject16_route.py).
     """
     return DEFAULT_CHANNELS
 
@@ -92,14 +103,30 @@ def default_heading_weight(metric: str) -> float:
     return 0.0 if metric == "l2" else DEFAULT_HEADING_WEIGHT
 
 
+def default_route_weight(metric: str) -> float:
+    """The route term's weight a metric uses unless told otherwise: none for l2 (the paper's
+    linear baseline compares joint angles only), ``DEFAULT_ROUTE_WEIGHT`` for the others."""
+    return 0.0 if metric == "l2" else DEFAULT_ROUTE_WEIGHT
+
+
+def default_features(metric: str) -> str:
+    """The joint features a metric uses unless told otherwise: the Euler channels for l2 (the
+    paper's linear baseline compares joint angles), ``DEFAULT_FEATURES`` for the others."""
+    return "euler" if metric == "l2" else DEFAULT_FEATURES
+
+
 def options(metric: str = DEFAULT_METRIC, samples: int = DEFAULT_SAMPLES,
             channels: str | None = None, root_weight: float = 1.0,
-            heading_weight: float | None = None) -> DistanceOptions:
-    """DistanceOptions(metric, CurveOptions(samples, channels, root_weight, heading_weight));
-    channels / heading_weight None: :func:`default_channels` / :func:`default_heading_weight`."""
+            heading_weight: float | None = None,
+            route_weight: float | None = None, features: str | None = None) -> DistanceOptions:
+    """DistanceOptions(metric, CurveOptions(samples, channels, root_weight, heading_weight,
+    route_weight, features)); None: :func:`default_channels`, :func:`default_heading_weight`,
+    :func:`default_route_weight`, :func:`default_features`."""
     hw = default_heading_weight(metric) if heading_weight is None else heading_weight
+    rw = default_route_weight(metric) if route_weight is None else route_weight
     return DistanceOptions(metric, CurveOptions(samples, channels or default_channels(metric),
-                                                root_weight, hw))
+                                                root_weight, hw, rw,
+                                                features or default_features(metric)))
 
 
 # -- one pair ----------------------------------------------------------------------------------
@@ -137,18 +164,24 @@ def pair_block(prepared, pairs: np.ndarray, metric: str
                ) -> tuple[np.ndarray, list[tuple[int, str]]]:
     """Distances of a block of pairs: the pure unit of work of every scheduler.
 
-    prepared: per-metric data of N curves from :func:`mocapgeo.ops.dataset.prepare`;
+    prepared: per-metric data of N curves from :func:`mocapgeo.ops.dataset.prepare` (a
+    :class:`mocapgeo.ops.dataset.Routed` adds the weighted route distance in quadrature);
     pairs: (B, 2) int indices into ``prepared``, each pair in its canonical order;
     Returns (B,) distances (NaN where a pair failed) and [(row in block, message)] failures.
     Each pair is computed on its own, so a value never depends on the block it is in.
     """
     f = PAIR_FUNCTIONS[metric]
+    routed = isinstance(prepared, Routed)
+    main = prepared.main if routed else prepared
     pairs = np.asarray(pairs, dtype=np.intp).reshape(-1, 2)
     out = np.full(len(pairs), np.nan)
     failures = []
     for r, (i, j) in enumerate(pairs):
         try:
-            d = f(prepared[i], prepared[j])
+            d = f(main[i], main[j])
+            if routed:
+                d = math.hypot(d, prepared.weight * route_distance(prepared.route[i],
+                                                                   prepared.route[j]))
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as e:
             failures.append((r, str(e) or type(e).__name__))
             continue
@@ -217,7 +250,7 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts: Distance
     if not todo:
         return values
     if prepared is None:
-        prepared = prepare(cs.curves, opts.metric)
+        prepared = prepare(cs.curves, opts.metric, cs.options.route_weight)
     todo = np.asarray(todo, dtype=np.intp)
     workers = max(1, min(int(jobs), len(todo)))
     if len(todo) * PAIR_SECONDS[opts.metric] < POOL_MIN_SECONDS:
@@ -296,7 +329,7 @@ def distance_matrix(inputs, opts: DistanceOptions | None = None, jobs: int = 1, 
     """The matrix of all pairs of ``inputs``: a :class:`mocapgeo.ops.matrix_io.DistanceMatrix`.
 
     inputs: motion paths (.amc/.bvh; sorted here by name), .npz indexes, or a CurveSet;
-    opts: DistanceOptions (default: shape, M = 100, root and joint rotations); jobs: workers;
+    opts: DistanceOptions (default: shape, M = 100, joint rotations and route); jobs: workers;
     cache: a :class:`mocapgeo.ops.cache.PairCache`, a folder path, or None;
     progress(done, total); on_failure(message) per failed pair (then MocapError is raised at
     the end, naming how many failed: never a NaN in the matrix); asf: skeleton for AMC files;
@@ -377,7 +410,9 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
                     raise MocapError(f"the index was built with --samples {ix.options.samples}"
                                      f" --channels {ix.options.channels} --root-weight"
                                      f" {ix.options.root_weight:g} --heading-weight"
-                                     f" {ix.options.heading_weight:g}; rebuild it or use those"
+                                     f" {ix.options.heading_weight:g} --route-weight"
+                                     f" {ix.options.route_weight:g} --features"
+                                     f" {ix.options.features}; rebuild it or use those"
                                      " options", p)
                 sets.append(ix)
         if files:

@@ -1,0 +1,436 @@
+"""Frozen session-1 copy of mocapgeo/manifold/reparam.py (baseline of bench/core.py; keep).
+
+Reparametrization of SRVs, elastic alignment and motion-space distances (MATH.md s.6).
+
+The group action (q, phi) -> (q o phi) sqrt(phi') is applied on the curve level, exactly for
+piecewise-constant q: the polyline c of q is evaluated at phi(t_k) and the SRV is taken again.
+Segments that fall inside one cell of q get sqrt(slope) q_cell exactly, so the identity warp
+and integer start-point shifts return q bit for bit, and the inverse map of ``curves`` stays
+consistent.  Warps are samples phi (K+1,) of an increasing map [0, 1] -> [0, 1] at
+t_k = k/K; a closed curve's circle map is t -> shift + phi(t) (mod 1), shift in periods.
+
+Alignment of g to b: a dynamic programme over warps (``_dp``, numba) on the inner-product
+matrix S = b g^T, then a refinement of the warp's knots on the exact aligned inner product
+(Gauss-Newton on the curves blurred by REFINE_SMOOTHING cells, then on the curves themselves,
+alternated with knot-by-knot cell searches).  Closed curves: all M integer start points are
+scored at once by FFT cross-correlation, the best START_CANDIDATES peaks are aligned by DP,
+those within START_MARGIN of the best DP cosine are refined on the blurred curves, and the
+best REFINED_STARTS of them on the curves, with the start point free (which settles
+fractional shifts).
+
+Distances are made exactly symmetric by aligning both ways and keeping the smaller value (the
+two directions share the matrix S, transposed).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.fft
+
+from mocapgeo.manifold import closed as closed_mod
+from mocapgeo.manifold import sphere
+
+#: largest step (cells) of a DP move; moves are (di, dj) with 1 <= di, dj <= D, coprime
+MAX_STEP = 6
+#: how many start-point peaks of the FFT correlation are aligned by the warp DP (+ blurred
+#: refinement) ...
+START_CANDIDATES = 5
+#: ... those whose DP warp's cosine is within this of the best get the blurred refinement
+#: (a DP cosine this far behind never won on the subject-16 pairs) ...
+START_MARGIN = 0.03
+#: ... and the best this many of those the full refinement on the curves themselves
+REFINED_STARTS = 3
+#: ... if their cosine after the blurred stage is within this of the best one's
+REFINE_MARGIN = 0.05
+#: Gauss-Newton iterations per run of the knot refinement after the DP (0 switches it off)
+REFINE_ITERATIONS = 30
+#: refinement stops when an iteration gains less than this fraction of 1 - cos(distance)
+REFINE_TOL = 1e-4
+#: ... or when even this fraction of the Gauss-Newton step does not raise it
+REFINE_MIN_SCALE = 1.0 / 32.0
+#: largest knot move of one refinement step (cells of g)
+REFINE_MAX_MOVE = 0.5
+#: passes of the knot-by-knot cell search alternated with the Gauss-Newton refinement
+REFINE_SWEEPS = 3
+#: ... which tries the cells up to this many away from each knot's own
+SWEEP_REACH = 2
+#: width (cells, Gaussian sigma) of the blur of both curves for the first stage of the
+#: refinement: on rough motion curves it escapes cell-scale local optima
+REFINE_SMOOTHING = 1.0
+#: knots closer than this (in cells) to a cell boundary are snapped onto it
+SNAP = 1e-9
+#: lower bound of the slope of a refined warp, relative to the cell (keeps the map invertible)
+MIN_SEGMENT = 1e-6
+
+
+# -- warps -----------------------------------------------------------------------------------
+
+def identity(m: int) -> np.ndarray:
+    """Identity warp samples (m+1,): k/m."""
+    return np.arange(m + 1) / m
+
+
+def compose(phi: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """Samples of phi o psi at psi's grid: (len(psi),), phi sampled uniformly on [0, 1]."""
+    phi = np.asarray(phi, dtype=np.float64)
+    return np.interp(psi, identity(len(phi) - 1), phi)
+
+
+def invert(phi: np.ndarray) -> np.ndarray:
+    """Samples of phi^-1 (K+1,) on the same uniform grid (phi increasing, piecewise linear)."""
+    grid = identity(len(phi) - 1)
+    return np.interp(grid, phi, grid)
+
+
+def check_warp(phi: np.ndarray) -> np.ndarray:
+    """phi as float64 (K+1,), K >= 1, nondecreasing from 0 to 1; ValueError otherwise."""
+    phi = np.asarray(phi, dtype=np.float64)
+    if phi.ndim != 1 or len(phi) < 2:
+        raise ValueError(f"a warp is (K+1,) samples with K >= 1, got shape {phi.shape}")
+    if phi[0] != 0.0 or phi[-1] != 1.0 or np.any(np.diff(phi) < 0):
+        raise ValueError("a warp must increase from phi(0) = 0 to phi(1) = 1")
+    return phi
+
+
+def _snap(u: np.ndarray) -> np.ndarray:
+    r = np.round(u)
+    return np.where(np.abs(u - r) < SNAP, r, u)
+
+
+def _velocities(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cell velocities w = q |q| (M, n) and their cumulative sums (M+1, n), C-contiguous."""
+    nq = np.sqrt(np.einsum("ij,ij->i", q, q))
+    w = np.ascontiguousarray(q * nq[:, None])
+    cum = np.zeros((q.shape[0] + 1, q.shape[1]))
+    np.cumsum(w, axis=0, out=cum[1:])
+    return w, cum
+
+
+def _act_knots(q: np.ndarray, u: np.ndarray, periodic: bool) -> np.ndarray:
+    """SRV (K, n) of the polyline of q (M, n) evaluated at knots u (K+1,) in cells of q.
+
+    u is nondecreasing; open curves need 0 <= u <= M, periodic ones take any real u (mod M).
+    """
+    import baseline_dp as _dp
+
+    m = q.shape[0]
+    k = len(u) - 1
+    u = _snap(np.asarray(u, dtype=np.float64))
+    w, cum = _velocities(q)
+    pos = np.empty((k + 1, q.shape[1]))
+    cell = np.empty(k + 1, np.int64)
+    _dp.positions(w, cum, u, periodic, pos, cell)
+    lo = np.floor(u)
+    delta = np.diff(pos, axis=0)                          # curve increments per output cell
+    out_speed = np.linalg.norm(delta, axis=1) * k
+    root = np.sqrt(out_speed)
+    out = np.divide(delta * k, root[:, None], out=np.zeros_like(delta),
+                    where=root[:, None] > 0)
+    # segments inside one cell: (q o phi) sqrt(phi') exactly
+    du = np.maximum(np.diff(u), 0.0)
+    inside = u[1:] <= lo[:-1] + 1.0
+    if np.any(inside):
+        src = cell[:-1][inside]
+        out[inside] = np.sqrt(du[inside] * (k / m))[:, None] * q[src]
+    return out
+
+
+def warp(q: np.ndarray, phi: np.ndarray, closed: bool = False, shift: float = 0.0
+         ) -> np.ndarray:
+    """(q o gamma) sqrt(gamma'): SRV (K, n) of q (M, n) reparametrized by gamma.
+
+    gamma = phi (K+1,) for open curves; for closed ones gamma(t) = shift + phi(t) (mod 1),
+    shift in periods (any real number).  Not renormalized: the norm is kept up to the chord
+    error of resampling the polyline.
+    """
+    q = np.asarray(q, dtype=np.float64)
+    phi = check_warp(phi)
+    if not closed and shift != 0.0:
+        raise ValueError("a start-point shift needs a closed curve")
+    m = q.shape[0]
+    return _act_knots(q, (phi + shift) * m, periodic=closed)
+
+
+def shift(q: np.ndarray, s: float) -> np.ndarray:
+    """Closed SRV (M, n) started s periods later: q(t + s); integer s*M is an exact roll."""
+    q = np.asarray(q, dtype=np.float64)
+    return warp(q, identity(q.shape[0]), closed=True, shift=s)
+
+
+# -- dynamic programming ---------------------------------------------------------------------
+
+def dp_warp(b: np.ndarray, g: np.ndarray, max_step: int = MAX_STEP) -> np.ndarray:
+    """Warp phi (Mb+1,) maximizing the exact <b, (g o phi) sqrt(phi')> over DP paths.
+
+    b: (Mb, n), g: (Mg, n) SRVs (any norm); moves have slopes dj/di with 1 <= di, dj <= max_step
+    coprime, so Mg/Mb must lie in [1/max_step, max_step].  phi is piecewise linear through the
+    path's nodes, sampled at i/Mb.
+    """
+    import baseline_dp as _dp
+
+    b = np.asarray(b, dtype=np.float64)
+    g = np.asarray(g, dtype=np.float64)
+    return _dp_on_inner(_dp.inner_matrix(np.ascontiguousarray(b), np.ascontiguousarray(g.T)),
+                        max_step)
+
+
+def _dp_on_inner(s: np.ndarray, max_step: int) -> np.ndarray:
+    """:func:`dp_warp` from the inner-product matrix S = b g^T (Mb, Mg)."""
+    import baseline_dp as _dp
+
+    mb, mg = s.shape
+    if not (mb <= max_step * mg and mg <= max_step * mb):
+        raise ValueError(f"cannot warp {mg} cells onto {mb} with steps up to {max_step}")
+    di, dj, start, ca, cc, length = _dp.move_table(max_step)
+    per_move = np.sqrt(dj * mb / (di * mg)) / mb          # h sqrt(slope) per move
+    weights = length * np.repeat(per_move, np.diff(start))
+    _, ki, kj = _dp.dp_warp_kernel(np.ascontiguousarray(s), di, dj, start, ca, cc, weights)
+    phi = np.interp(np.arange(mb + 1), ki, kj) / mg
+    phi[0], phi[-1] = 0.0, 1.0
+    return phi
+
+
+# -- refinement of the knots -----------------------------------------------------------------
+
+def refine_knots(b: np.ndarray, g: np.ndarray, u: np.ndarray, periodic: bool,
+                 iterations: int = REFINE_ITERATIONS, sweeps: int | None = None,
+                 tol: float = REFINE_TOL) -> tuple[np.ndarray, float]:
+    """Knots u (K+1,) (cells of g (M, n)) improved to raise cos(d(b, warped g)) for unit b (K, n).
+
+    Gauss-Newton ascent with step halving, alternated with `sweeps` knot-by-knot cell searches
+    (default REFINE_SWEEPS), stopping when a step gains less than tol (1 - cos) (``_dp.refine``):
+    never worse than the start.  Returns (knots, cos).  Periodic knots may sit anywhere on the
+    line (start point free).
+    """
+    import baseline_dp as _dp
+
+    w, cum = _velocities(g)
+    return _dp.refine(np.ascontiguousarray(b), w, cum, np.asarray(u, dtype=np.float64),
+                      periodic, iterations, tol, REFINE_MAX_MOVE, MIN_SEGMENT,
+                      REFINE_MIN_SCALE, REFINE_SWEEPS if sweeps is None else sweeps,
+                      SWEEP_REACH)
+
+
+def warp_cos(b: np.ndarray, g: np.ndarray, u: np.ndarray, periodic: bool) -> float:
+    """cos of the angle between unit b (K, n) and g (M, n) resampled at knots u (K+1,)."""
+    import baseline_dp as _dp
+
+    w, cum = _velocities(g)
+    return _dp.warp_objective(np.ascontiguousarray(b), w, cum,
+                              np.asarray(u, dtype=np.float64), periodic, False,
+                              np.empty(len(u)), -np.inf)
+
+
+# -- alignment and distances -----------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class Prepared:
+    """Per-curve data reused by every pair: unit SRV q (M, n) (projected onto C^c when closed),
+    for closed curves its real FFT along time (M//2+1, n), and the unit SRV of the curve
+    blurred by REFINE_SMOOTHING cells (M, n).  Plain arrays: picklable, no global state."""
+
+    q: np.ndarray
+    closed: bool
+    spectrum: np.ndarray | None
+    smooth: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Alignment:
+    """g aligned to b: gamma(t) = shift + phi(t) (mod 1 when closed, shift = 0 when open).
+
+    phi: (M+1,) warp samples; shift: start point in periods, in [0, 1); q: the aligned unit
+    SRV (M, n) (on C^c when closed); cos: <b, q>; distance: arccos of it (radians).
+    """
+
+    phi: np.ndarray
+    shift: float
+    q: np.ndarray
+    cos: float
+    distance: float
+
+
+def prepare(q: np.ndarray, closed: bool = False) -> Prepared:
+    """Per-curve data of q (M, n) for :func:`pair_distance`, computed once per curve."""
+    q = np.asarray(q, dtype=np.float64)
+    if q.ndim != 2 or q.shape[0] < 2:
+        raise ValueError(f"an SRV is (M, n) with M >= 2, got shape {q.shape}")
+    q = closed_mod.project(q) if closed else sphere.normalize(q)
+    q = np.ascontiguousarray(q)
+    q.setflags(write=False)
+    spectrum = scipy.fft.rfft(q, axis=0) if closed else None
+    return Prepared(q, closed, spectrum, _blurred(q, REFINE_SMOOTHING, closed))
+
+
+def _blurred(q: np.ndarray, sigma: float, closed: bool) -> np.ndarray:
+    """Unit SRV (M, n) of the polyline of q (M, n) blurred by a Gaussian of sigma cells."""
+    from scipy.ndimage import gaussian_filter1d
+
+    from mocapgeo.manifold import curves
+
+    _, cum = _velocities(q)
+    points = cum[:-1] if closed else cum
+    blurred = gaussian_filter1d(points / q.shape[0], sigma, axis=0,
+                                mode="wrap" if closed else "nearest")
+    out = curves.srv(blurred, closed=closed)
+    return sphere.normalize(out) if np.any(out) else out
+
+
+def _start_candidates(pb: Prepared, pg: Prepared, count: int) -> np.ndarray:
+    """The `count` best integer shifts m (peaks of sum_k b_k . g_{k+m}), best first."""
+    m = pb.q.shape[0]
+    corr = scipy.fft.irfft(np.sum(np.conj(pb.spectrum) * pg.spectrum, axis=1), n=m)
+    peaks = np.nonzero((corr >= np.roll(corr, 1)) & (corr >= np.roll(corr, -1)))[0]
+    if len(peaks) == 0:                                   # flat correlation
+        peaks = np.arange(m)
+    order = np.argsort(-corr[peaks], kind="stable")
+    return peaks[order[:count]]
+
+
+def _finish(b: np.ndarray, g: np.ndarray, u: np.ndarray, closed: bool) -> Alignment:
+    """Alignment for knots u (M+1,) in cells of g (the last one u_0 + M when closed)."""
+    m = g.shape[0]
+    q = _act_knots(g, u, periodic=closed)
+    q = closed_mod.project(q) if closed else sphere.normalize(q)
+    c = float(sphere.angle_cos(b, q))
+    if closed:
+        s = u[0] / m
+        shift_ = s - np.floor(s)
+        phi = (u - u[0]) / m
+    else:
+        shift_ = 0.0
+        phi = u / m
+    phi = np.clip(phi, 0.0, 1.0)
+    phi[0], phi[-1] = 0.0, 1.0
+    return Alignment(phi, float(shift_) % 1.0, q, c, float(np.arccos(c)))
+
+
+def _check_pair(pb: Prepared, pg: Prepared) -> None:
+    if pb.q.shape != pg.q.shape:
+        raise ValueError(f"curves must share (M, n), got {pb.q.shape} and {pg.q.shape}")
+    if pb.closed != pg.closed:
+        raise ValueError("cannot align an open curve with a closed one")
+
+
+def _inner(pb: Prepared, pg: Prepared) -> np.ndarray:
+    """S = b g^T (M, M) of the pair's unit SRVs (the DP's input; S^T is the other way's)."""
+    import baseline_dp as _dp
+
+    return _dp.inner_matrix(np.ascontiguousarray(pb.q), np.ascontiguousarray(pg.q.T))
+
+
+def _dp_starts(pb: Prepared, pg: Prepared, s: np.ndarray, starts: np.ndarray, max_step: int
+               ) -> list[tuple[float, np.ndarray]]:
+    """(cos on the curves, knots (M+1,) in cells of g) of the DP warp from each start shift;
+    s = b g^T (M, M).  g started at shift k has the inner matrix of s's columns rolled by k
+    (bit for bit what :func:`dp_warp` would compute)."""
+    b, g = pb.q, pg.q
+    m = g.shape[0]
+    out = []
+    for k in starts:
+        u = int(k) + _dp_on_inner(np.roll(s, -int(k), axis=1), max_step) * m
+        out.append((warp_cos(b, g, u, pb.closed), u))
+    return out
+
+
+def _promising(staged: list, margin: float) -> list:
+    """The entries (cos, ...) of staged whose cos is within margin of the best, in order."""
+    top = max(t[0] for t in staged)
+    return [t for t in staged if t[0] >= top - margin]
+
+
+def _blur_stage(pb: Prepared, pg: Prepared, u: np.ndarray, refine: int
+                ) -> tuple[float, np.ndarray]:
+    """Knots u refined on the blurred curves (Gauss-Newton only), with their cos on the curves."""
+    if refine:
+        u, _ = refine_knots(pb.smooth, pg.smooth, u, pb.closed, refine, sweeps=0)
+    return warp_cos(pb.q, pg.q, u, pb.closed), u
+
+
+def _conclude(pb: Prepared, pg: Prepared, knots: list[tuple[float, np.ndarray]]
+              ) -> Alignment:
+    """The best of the knots (cos, u) and of no alignment, finished (never worse than none)."""
+    b, g = pb.q, pg.q
+    m = g.shape[0]
+    ident = np.arange(m + 1, dtype=np.float64)
+    best_u = ident
+    best_f = warp_cos(b, g, ident, pb.closed)
+    for f, u in knots:
+        if f > best_f:
+            best_u, best_f = u, f
+    best = _finish(b, g, best_u, pb.closed)
+    if best.cos >= float(sphere.angle_cos(b, g)):
+        return best
+    return _finish(b, g, ident, pb.closed)                # never worse than no alignment
+
+
+def _starts(pb: Prepared, pg: Prepared, candidates: int) -> np.ndarray:
+    """Start shifts (integer cells) to try: the correlation peaks when closed, else just 0."""
+    if not pb.closed:
+        return np.zeros(1, np.int64)
+    return _start_candidates(pb, pg, candidates)
+
+
+def _align(pb: Prepared, pg: Prepared, max_step: int, candidates: int, refine: int,
+           inner: np.ndarray | None = None) -> Alignment:
+    """g aligned to b; inner: S = b g^T (M, M) if already computed (bit for bit the same)."""
+    _check_pair(pb, pg)
+    s = _inner(pb, pg) if inner is None else inner
+    dps = _dp_starts(pb, pg, s, _starts(pb, pg, candidates), max_step)
+    # first on the blurred curves (a smoother landscape), from the promising DP warps only
+    staged = [_blur_stage(pb, pg, u, refine) for _, u in _promising(dps, START_MARGIN)]
+    staged.sort(key=lambda t: -t[0])
+    done = []
+    for i, (f, u) in enumerate(staged):
+        # then on the curves, with the sweeps: the best few, if near the best
+        if refine and i < REFINED_STARTS and f >= staged[0][0] - REFINE_MARGIN:
+            u, f = refine_knots(pb.q, pg.q, u, pb.closed, refine)
+        done.append((f, u))
+    return _conclude(pb, pg, done)
+
+
+def align(b: np.ndarray, g: np.ndarray, closed: bool = False, max_step: int = MAX_STEP,
+          candidates: int = START_CANDIDATES, refine: int = REFINE_ITERATIONS) -> Alignment:
+    """Best reparametrization of g (M, n) onto b (M, n): warp (open) or shift + warp (closed).
+
+    b and g are SRVs of any norm (normalized, and projected onto C^c when closed, first).
+    Not symmetric: use :func:`distance` for a distance.
+    """
+    return _align(prepare(b, closed), prepare(g, closed), max_step, candidates, refine)
+
+
+def _geodesic_length(b: np.ndarray, q: np.ndarray, closed: bool) -> float:
+    from mocapgeo.manifold import geodesic
+
+    return float(geodesic.path_straighten(b, q, closed=closed).length)
+
+
+def pair_distance(pa: Prepared, pb: Prepared, geodesic: bool = False,
+                  max_step: int = MAX_STEP, candidates: int = START_CANDIDATES,
+                  refine: int = REFINE_ITERATIONS) -> float:
+    """Motion-space distance (radians) of two prepared curves; d(a, b) == d(b, a) exactly.
+
+    Aligns b to a and a to b and keeps the smaller arc distance (both are achieved distances
+    between a curve and a reparametrization of the other, so the smaller is the better
+    estimate of the infimum).  geodesic=True: the path-straightening length between the
+    curve and the aligned other of that better direction (both directions on an exact tie).
+    """
+    _check_pair(pa, pb)
+    s = _inner(pa, pb)                                    # S^T is the other way's, exactly
+    ab = _align(pa, pb, max_step, candidates, refine, s)
+    ba = _align(pb, pa, max_step, candidates, refine, s.T)
+    if not geodesic:
+        return min(ab.distance, ba.distance)
+    if ab.distance < ba.distance:
+        return _geodesic_length(pa.q, ab.q, pa.closed)
+    if ba.distance < ab.distance:
+        return _geodesic_length(pb.q, ba.q, pa.closed)
+    return min(_geodesic_length(pa.q, ab.q, pa.closed), _geodesic_length(pb.q, ba.q, pa.closed))
+
+
+def distance(a: np.ndarray, b: np.ndarray, closed: bool = False, geodesic: bool = False,
+             **options) -> float:
+    """Motion-space distance of SRVs a and b (M, n); see :func:`pair_distance`."""
+    return pair_distance(prepare(a, closed), prepare(b, closed), geodesic=geodesic, **options)

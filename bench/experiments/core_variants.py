@@ -1,0 +1,70 @@
+"""Time and quality of variants of the elastic alignment's constants on subject-16 pairs.
+
+Each variant sets module constants of mocapgeo.manifold.reparam (and "refine", the iteration
+count); all variants run alternately on the same pairs (CPU time, best of 2), and each is
+compared with the first one: mean / max / min change of the symmetric distance and how many
+pairs rose by more than 1e-3.  Used for the speed/quality choices in docs/geometry.md.
+
+    .venv/bin/python bench/experiments/core_variants.py \\
+        '[["default", {}], ["sweeps1", {"REFINE_SWEEPS": 1}]]'
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+import os
+import sys
+import time
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SUBJECT16 = os.path.join(ROOT, "..", "shared", "data", "cmu", "subject16")
+#: curve samples, root translation scale (as bench/core.py), pairs, seed of the pair choice
+M, TRANSLATION_SCALE, PAIRS, SEED = 100, 10.0, 30, 11
+
+
+def main() -> int:
+    from mocapgeo import io
+    from mocapgeo.manifold import curves
+    from mocapgeo.manifold import reparam as R
+
+    variants = json.loads(sys.argv[1])
+    files = sorted(glob.glob(os.path.join(SUBJECT16, "*.amc")))
+    rng = np.random.default_rng(SEED)
+    pairs = [tuple(rng.choice(len(files), 2, replace=False)) for _ in range(PAIRS)]
+    qs = {i: curves.to_srv(curves.resample(curves.motion_to_curve(io.load(files[i]),
+                                                                    TRANSLATION_SCALE), M)).q
+          for i in set(np.ravel(pairs))}
+    base = {k: getattr(R, k) for _, cfg in variants for k in cfg if k != "refine"}
+    for closed in (False, True):
+        dist = np.zeros((len(variants), PAIRS))
+        cpu = np.full((len(variants), PAIRS), np.inf)
+        for p, (i, j) in enumerate(pairs):
+            for _ in range(2):
+                for v, (_, cfg) in enumerate(variants):
+                    for k, val in base.items():
+                        setattr(R, k, val)
+                    for k, val in cfg.items():
+                        if k != "refine":
+                            setattr(R, k, val)
+                    pa, pb = R.prepare(qs[i], closed), R.prepare(qs[j], closed)
+                    t0 = time.process_time()
+                    dist[v, p] = R.pair_distance(pa, pb, refine=cfg.get("refine",
+                                                                         R.REFINE_ITERATIONS))
+                    cpu[v, p] = min(cpu[v, p], time.process_time() - t0)
+        for v, (name, _) in enumerate(variants):
+            dd = dist[v] - dist[0]
+            print(f"{'closed' if closed else 'open  '} {name:24s} {cpu[v].mean() * 1e3:6.2f} ms "
+                  f"(x{np.median(cpu[v] / cpu[0]):.2f})  change mean {dd.mean():+.1e} "
+                  f"max {dd.max():+.1e} min {dd.min():+.1e}  >1e-3: {np.sum(dd > 1e-3)}",
+                  flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,81 @@
+"""`--features rotvec`: distance curves made of the joints' rotation vectors (convention-free)."""
+
+from __future__ import annotations
+
+import functools
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import ROOT, SAMPLES
+
+from mocapgeo.errors import MocapError
+from mocapgeo.io import load
+from mocapgeo.manifold.curves import resample
+from mocapgeo.ops import dataset
+from mocapgeo.ops import distance as dist
+from mocapgeo.ops.dataset import CurveOptions
+from mocapgeo.skeleton.features import joint_rotation_vectors
+
+SAMPLE_TAKES = ("16_01", "16_15", "16_35")
+SAMPLE_FILES = [str(SAMPLES / f"{t}.amc") for t in SAMPLE_TAKES]
+
+
+@functools.cache
+def sample(name: str):
+    return load(str(SAMPLES / f"{name}.amc"))
+
+
+def test_rotvec_curve_is_the_resampled_rotation_vectors_then_heading_and_route():
+    m = sample("16_15")
+    opts = CurveOptions(30, features="rotvec", heading_weight=5.0, route_weight=0.25)
+    c = dataset.motion_curve(m, opts)
+    rv = joint_rotation_vectors(m)
+    assert c.shape == (31, rv.shape[1] + 1 + dataset.ROUTE_DIMS)
+    assert np.allclose(c[:, :rv.shape[1]], resample(rv, 30), rtol=0, atol=1e-12)
+    euler = dataset.motion_curve(m, CurveOptions(30, heading_weight=5.0, route_weight=0.25))
+    assert np.array_equal(c[:, rv.shape[1]:], euler[:, -1 - dataset.ROUTE_DIMS:])
+    with_root = dataset.motion_curve(m, CurveOptions(30, "rotations", 2.0, 0.0, 0.0, "rotvec"))
+    root = m.angles(m.skeleton.columns("root_rotation"))
+    assert np.allclose(with_root[:, :3], 2.0 * resample(root, 30), rtol=0, atol=1e-12)
+
+
+def test_features_are_part_of_every_key_checked_and_kept_by_the_index(tmp_path):
+    a, b = CurveOptions(50), CurveOptions(50, features="euler")
+    assert a.features == dataset.DEFAULT_FEATURES == "rotvec"
+    assert dist.options("l2").curve.features == "euler"           # the paper's baseline
+    assert dist.options("shape").curve.features == "rotvec"
+    assert dataset.content_key("f", "s", a) != dataset.content_key("f", "s", b)
+    with pytest.raises(MocapError, match="unknown joint features"):
+        CurveOptions(50, features="quaternions")
+    opts = dist.options("open", 30, features="euler")
+    ix = tmp_path / "db.npz"
+    dataset.save_index(dataset.load_set(SAMPLE_FILES, opts.curve), str(ix))
+    assert dataset.load_index(str(ix)).options == opts.curve
+    assert np.array_equal(dist.distance_matrix([str(ix)], opts).matrix,
+                          dist.distance_matrix(SAMPLE_FILES, opts).matrix)
+    with pytest.raises(MocapError, match="--features euler"):
+        dist.distance_matrix([str(ix)], dist.options("open", 30))
+
+
+def test_cli_features_option_reaches_distance_and_cluster():
+    def run(*args, stdin=None):
+        return subprocess.run([sys.executable, "-m", "mocapgeo", *map(str, args)], input=stdin,
+                              capture_output=True, text=True, check=False, cwd=ROOT)
+
+    base = ("--metric", "shape", "-M", "30", "--format", "json")
+    rv = run("distance", *SAMPLE_FILES, *base)
+    eu = run("distance", *SAMPLE_FILES, *base, "--features", "euler")
+    assert rv.returncode == eu.returncode == 0, rv.stderr + eu.stderr
+    doc_rv, doc_eu = json.loads(rv.stdout), json.loads(eu.stdout)
+    assert doc_rv["options"]["features"] == "rotvec" and doc_eu["options"]["features"] == "euler"
+    m = np.array(doc_rv["matrix"])
+    assert np.array_equal(m, m.T) and not np.array_equal(m, np.array(doc_eu["matrix"]))
+    piped = run("cluster", "-", "-k", "2", "--format", "json", stdin=rv.stdout)
+    direct = run("cluster", *SAMPLE_FILES, "--metric", "shape", "-M", "30", "--features", "rotvec",
+                 "-k", "2", "--format", "json")
+    assert piped.returncode == direct.returncode == 0, piped.stderr + direct.stderr
+    assert json.loads(piped.stdout)["clusters"] == json.loads(direct.stdout)["clusters"]
+    assert run("distance", *SAMPLE_FILES, "--features", "nope").returncode == 2
