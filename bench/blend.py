@@ -38,8 +38,9 @@ import sys
 import time
 from pathlib import Path
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+from mocapgeo.threads import single_blas_thread
+
+single_blas_thread()
 
 import numpy as np
 

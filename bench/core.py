@@ -26,9 +26,9 @@ from functools import partial
 
 #: one core, as the targets say (and multithreaded BLAS on small matrices of a busy machine
 #: is slower than one thread); set before numpy is imported, inherited by the subprocesses
-THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-for _var in THREAD_VARS:
-    os.environ.setdefault(_var, "1")
+from mocapgeo.threads import single_blas_thread
+
+single_blas_thread()
 
 import numpy as np
 

@@ -31,8 +31,9 @@ import sys
 
 # one BLAS thread per process, as the command line runs (mocapgeo.cli.main); before numpy loads,
 # so that the local pool and the Dask workers (which inherit it) compete on equal terms
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+from mocapgeo.threads import single_blas_thread
+
+single_blas_thread()
 import time
 
 import numpy as np

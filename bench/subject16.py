@@ -25,6 +25,10 @@ import sys
 import time
 from pathlib import Path
 
+from mocapgeo.threads import single_blas_thread
+
+single_blas_thread()              # as the command line runs; before numpy is imported
+
 ROOT = Path(__file__).resolve().parent.parent
 SHARED = Path(os.environ.get("MOCAPGEO_SHARED", ROOT.parent / "shared")) / "data"
 SUBJECT16 = SHARED / "cmu" / "subject16"

@@ -6,8 +6,9 @@ import os
 from pathlib import Path
 
 # one BLAS thread, as the command line uses (mocapgeo.cli.main); set before numpy loads
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+from mocapgeo.threads import single_blas_thread
+
+single_blas_thread()
 
 import pytest
 from hypothesis import settings

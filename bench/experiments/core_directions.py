@@ -15,8 +15,9 @@ import glob
 import os
 import sys
 
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+from mocapgeo.threads import single_blas_thread
+
+single_blas_thread()
 
 import numpy as np
 

@@ -8,14 +8,11 @@ one line ``path:line: what is wrong`` per bad input, no traceback unless ``--deb
 from __future__ import annotations
 
 import importlib
-import os
 import sys
 
-# Small dense solves and matrix products dominate; BLAS threads only fight the -j workers
-# (measured: a 62-dimensional geodesic 10x slower with threads on a loaded 2-core machine).
-# Set before numpy is first imported; a user's own setting wins.
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+from mocapgeo.threads import single_blas_thread
+
+single_blas_thread()              # before numpy is first imported (mocapgeo.threads says why)
 
 import click
 
