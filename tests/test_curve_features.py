@@ -42,7 +42,7 @@ def test_rotvec_curve_is_the_resampled_rotation_vectors_then_heading_and_route()
     assert np.allclose(with_root[:, :3], 2.0 * resample(root, 30), rtol=0, atol=1e-12)
 
 
-def test_features_are_part_of_every_key_checked_and_kept_by_the_index(tmp_path):
+def test_features_are_part_of_every_key():
     a, b = CurveOptions(50), CurveOptions(50, features="euler")
     assert a.features == dataset.DEFAULT_FEATURES == "rotvec"
     assert dist.options("l2").curve.features == "euler"           # the paper's baseline
@@ -50,14 +50,24 @@ def test_features_are_part_of_every_key_checked_and_kept_by_the_index(tmp_path):
     assert dataset.content_key("f", "s", a) != dataset.content_key("f", "s", b)
     with pytest.raises(MocapError, match="unknown joint features"):
         CurveOptions(50, features="quaternions")
-    opts = dist.options("open", 30, features="euler")
+
+
+@pytest.mark.parametrize("field, kept, other, named", [
+    ("features", "euler", "rotvec", "--features euler"),
+    ("heading_weight", 4.0, 2.0, "--heading-weight 4"),
+    ("route_weight", 0.25, 0.5, "--route-weight 0.25"),
+])
+def test_index_keeps_its_curve_options_and_refuses_others(tmp_path, field, kept, other, named):
+    """An index gives the matrix of its files, and refuses curves made another way, naming
+    the option it was built with."""
+    opts = dist.options("open", 30, **{field: kept})
     ix = tmp_path / "db.npz"
     dataset.save_index(dataset.load_set(SAMPLE_FILES, opts.curve), str(ix))
     assert dataset.load_index(str(ix)).options == opts.curve
     assert np.array_equal(dist.distance_matrix([str(ix)], opts).matrix,
                           dist.distance_matrix(SAMPLE_FILES, opts).matrix)
-    with pytest.raises(MocapError, match="--features euler"):
-        dist.distance_matrix([str(ix)], dist.options("open", 30))
+    with pytest.raises(MocapError, match=named):
+        dist.distance_matrix([str(ix)], dist.options("open", 30, **{field: other}))
 
 
 def test_cli_features_option_reaches_distance_and_cluster():

@@ -118,19 +118,6 @@ def test_cli_default_agrees_with_the_library():
     assert ROUTE_DEFAULT == dataset.DEFAULT_ROUTE_WEIGHT
 
 
-def test_index_keeps_the_heading_weight_and_refuses_another(tmp_path):
-    paths = [str(SAMPLES / f"{t}.amc") for t in SAMPLE_TAKES]
-    opts = dist.options("open", 30, heading_weight=4.0)
-    ix = tmp_path / "db.npz"
-    dataset.save_index(dataset.load_set(paths, opts.curve), str(ix))
-    back = dataset.load_index(str(ix))
-    assert back.options == opts.curve
-    assert np.array_equal(dist.distance_matrix([str(ix)], opts).matrix,
-                          dist.distance_matrix(paths, opts).matrix)
-    with pytest.raises(MocapError, match="--heading-weight 4"):
-        dist.distance_matrix([str(ix)], dist.options("open", 30, heading_weight=2.0))
-
-
 @needs_shared
 def test_subject16_turns_show_in_the_heading():
     """Takes labelled as 90-degree turns turn by about 90 degrees; straight walks hardly turn."""

@@ -134,17 +134,6 @@ def test_route_weight_is_part_of_every_key_checked_and_defaulted():
         dataset.prepare(np.zeros((2, 9, dataset.ROUTE_DIMS)), "open", route_weight=1.0)
 
 
-def test_index_keeps_the_route_weight_and_refuses_another(tmp_path):
-    opts = dist.options("open", 30, route_weight=0.25)
-    ix = tmp_path / "db.npz"
-    dataset.save_index(dataset.load_set(SAMPLE_FILES, opts.curve), str(ix))
-    assert dataset.load_index(str(ix)).options == opts.curve
-    assert np.array_equal(dist.distance_matrix([str(ix)], opts).matrix,
-                          dist.distance_matrix(SAMPLE_FILES, opts).matrix)
-    with pytest.raises(MocapError, match="--route-weight 0.25"):
-        dist.distance_matrix([str(ix)], dist.options("open", 30, route_weight=0.5))
-
-
 @needs_shared
 def test_subject16_routes_follow_the_labels():
     """Turns end travelling sideways, straight takes forward, stops at rest (heights/s)."""
