@@ -4,8 +4,8 @@ distances (open, and closed over all start points), numba compile times.
 Every ratio is measured in the same run against (a) fdasrsf where it runs (import guarded;
 it crashes or is 2-D only for some operations: reported, not hidden), (b) a plain numpy
 reference written the textbook way (explicit normal basis, loops over coordinates) and,
-for the elastic distances and their accuracy, (c) the session-1 alignment code, frozen in
-bench/baseline/ (polyline action), timed alternately
+for the elastic distances and their accuracy, (c) the session-1 alignment code (polyline
+action), read from git history at BASELINE_COMMIT, timed alternately
 with the current code in CPU time.
 Data: subject-16 whole takes (n = 62: 59 rotation channels + root translation / 10) resampled
 to M = 100, 200, 400, and synthetic smooth curves for the growth in n (8, 32, 62, 120).
@@ -23,6 +23,7 @@ import tempfile
 import time
 import warnings
 from functools import partial
+from pathlib import Path
 
 #: one core, as the targets say (and multithreaded BLAS on small matrices of a busy machine
 #: is slower than one thread); set before numpy is imported, inherited by the subprocesses
@@ -36,6 +37,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SUBJECT16 = os.path.join(os.environ.get("MOCAPGEO_SHARED", os.path.join(ROOT, "..", "shared")),
                          "data", "cmu", "subject16")
 SAMPLES = os.path.join(ROOT, "data", "samples")
+#: the commit whose alignment code (session 1: polyline action) is the speed/accuracy baseline
+BASELINE_COMMIT = "736bcbd"
 #: root translation scale (length units per radian) that makes n = 62
 TRANSLATION_SCALE = 10.0
 #: targets of issue 3 at M = 100, one core (seconds per call)
@@ -285,8 +288,22 @@ def smooth_curve(seed: int, m: int, closed: bool, gamma=None):
 
 
 def baseline():
-    """The frozen session-1 alignment module (bench/baseline/, not run by `make bench`)."""
-    folder = os.path.join(ROOT, "bench", "baseline")
+    """The session-1 alignment module, read from git history (BASELINE_COMMIT) into
+    build/baseline-<commit>/ as ``baseline_reparam`` + ``baseline_dp`` (its numba cache stays
+    there between runs).  Raises RuntimeError without git or that commit (e.g. a tarball)."""
+    folder = os.path.join(ROOT, "build", f"baseline-{BASELINE_COMMIT}")
+    os.makedirs(folder, exist_ok=True)
+    for name, path in (("baseline_reparam", "mocapgeo/manifold/reparam.py"),
+                       ("baseline_dp", "mocapgeo/manifold/_dp.py")):
+        try:
+            text = subprocess.run(["git", "show", f"{BASELINE_COMMIT}:{path}"], cwd=ROOT,
+                                  check=True, capture_output=True, text=True).stdout
+        except (OSError, subprocess.CalledProcessError) as e:
+            raise RuntimeError(f"the baseline needs git and commit {BASELINE_COMMIT}: {e}") from e
+        text = text.replace("from mocapgeo.manifold import _dp", "import baseline_dp as _dp")
+        target = Path(folder, name + ".py")
+        if not target.exists() or target.read_text() != text:
+            target.write_text(text)
     if folder not in sys.path:
         sys.path.insert(0, folder)
     import baseline_reparam
@@ -331,8 +348,8 @@ def bench_distances(ms, fd, quick):
         pairs = pairs[:3]
     names = sorted({x for pair in pairs for x in pair})
     print(f"\n== elastic distances, symmetric (pair_distance on prepared curves), mean of "
-          f"{len(pairs)} subject-16 pairs, n = 62; CPU time, session-1 code (bench/baseline/) "
-          f"interleaved")
+          f"{len(pairs)} subject-16 pairs, n = 62; CPU time, session-1 code "
+          f"(git {BASELINE_COMMIT}) interleaved")
     for closed in (False, True):
         what = "closed, all start points" if closed else "open"
         times = []
