@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 from pathlib import Path
 
@@ -29,6 +30,22 @@ needs_shared = pytest.mark.skipif(
     reason=f"the shared data set is not beside the clone ({SHARED} is missing); "
            "set MOCAPGEO_SHARED to its folder to run these tests",
 )
+
+
+@functools.cache
+def sample(name: str):
+    """The shipped sample take ``data/samples/<name>.amc`` as a Motion (read once)."""
+    from mocapgeo.io import load
+
+    return load(str(SAMPLES / f"{name}.amc"))
+
+
+@functools.cache
+def sample_bvh(name: str):
+    """:func:`sample` converted to BVH conventions (root YXZ), converted once."""
+    from mocapgeo.skeleton.convert import to_bvh
+
+    return to_bvh(sample(name))
 
 
 @pytest.fixture(scope="session")

@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
-import functools
 import json
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT, SAMPLES
+from conftest import ROOT, SAMPLES, sample
 
 from mocapgeo.errors import MocapError
-from mocapgeo.io import load
 from mocapgeo.manifold.curves import resample
 from mocapgeo.ops import dataset
 from mocapgeo.ops import distance as dist
@@ -21,11 +19,6 @@ from mocapgeo.skeleton.features import joint_rotation_vectors
 
 SAMPLE_TAKES = ("16_01", "16_15", "16_35")
 SAMPLE_FILES = [str(SAMPLES / f"{t}.amc") for t in SAMPLE_TAKES]
-
-
-@functools.cache
-def sample(name: str):
-    return load(str(SAMPLES / f"{name}.amc"))
 
 
 def test_rotvec_curve_is_the_resampled_rotation_vectors_then_heading_and_route():

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import pytest
-from conftest import ROOT, SAMPLES, SUBJECT16, needs_shared
+from conftest import ROOT, SAMPLES, SUBJECT16, needs_shared, sample, sample_bvh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -21,16 +19,6 @@ from mocapgeo.skeleton.convert import to_bvh
 #: agreement asked of two headings computed from the same world rotations
 TOL = 1e-9
 SAMPLE_TAKES = ("16_01", "16_15", "16_35")
-
-
-@functools.cache
-def sample(name: str):
-    return load(str(SAMPLES / f"{name}.amc"))
-
-
-@functools.cache
-def sample_bvh(name: str):
-    return to_bvh(sample(name))
 
 
 def root_columns(motion) -> dict[str, int]:

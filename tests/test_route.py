@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
-import functools
 
 import numpy as np
 import pytest
-from conftest import ROOT, SAMPLES, SUBJECT16, needs_shared
+from conftest import ROOT, SAMPLES, SUBJECT16, needs_shared, sample, sample_bvh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -17,23 +16,12 @@ from mocapgeo.manifold.curves import resample, srv
 from mocapgeo.ops import dataset
 from mocapgeo.ops import distance as dist
 from mocapgeo.ops.dataset import CurveOptions
-from mocapgeo.skeleton.convert import to_bvh
 from mocapgeo.skeleton.model import Skeleton
 
 #: agreement asked of two routes of the same path (heights)
 TOL = 1e-9
 SAMPLE_TAKES = ("16_01", "16_15", "16_35")
 SAMPLE_FILES = [str(SAMPLES / f"{t}.amc") for t in SAMPLE_TAKES]
-
-
-@functools.cache
-def sample(name: str):
-    return load(str(SAMPLES / f"{name}.amc"))
-
-
-@functools.cache
-def sample_bvh(name: str):
-    return to_bvh(sample(name))
 
 
 def moved(motion, yaw_deg: float, shift: np.ndarray):
