@@ -251,13 +251,13 @@ def route(motion) -> np.ndarray:
     tall and a short actor walking the same route alike).  A straight walk runs along the
     first column; a 90-degree turn ends along the second.
     """
-    from mocapgeo.skeleton.kinematics import skeleton_height, world_transforms
+    from mocapgeo.skeleton.kinematics import local_translations, skeleton_height
 
     height = skeleton_height(motion.skeleton)
     if not (np.isfinite(height) and height > 0):
         raise MocapError("the skeleton has no height to measure its route by",
                          motion.source or None)
-    p = world_transforms(motion)[1][:, 0]
+    p = local_translations(motion, 0)          # the root has no parent: its world position
     u = "xyz".index(UP_AXIS)
     a, b = (u + 1) % 3, (u + 2) % 3          # forward at heading 0, and the way it turns to
     da, db = p[:, a] - p[0, a], p[:, b] - p[0, b]

@@ -26,6 +26,20 @@ def local_rotations(motion: Motion, joint: int) -> Rotation:
     return c * e * c.inv()
 
 
+def local_translations(motion: Motion, joint: int) -> np.ndarray:
+    """(F, 3) one joint's offset from its parent, in the parent's frame and the file's length
+    unit: the rest offset with each position channel replacing its component.  For the root
+    (no parent) this is its world position."""
+    sk = motion.skeleton
+    j = sk.joints[joint]
+    t = np.broadcast_to(j.offset, (motion.n_frames, 3)).copy()
+    for c in j.channels:
+        ch = sk.channels[c]
+        if ch.kind == "position":
+            t[:, _AXIS[ch.axis]] = motion.frames[:, c]
+    return t
+
+
 def world_transforms(motion: Motion) -> tuple[Rotation, np.ndarray]:
     """World rotations and positions of every joint.
 
@@ -37,11 +51,7 @@ def world_transforms(motion: Motion) -> tuple[Rotation, np.ndarray]:
     pos = np.empty((F, J, 3))
     rots: list[Rotation] = []
     for i, j in enumerate(sk.joints):
-        t = np.broadcast_to(j.offset, (F, 3)).copy()
-        for c in j.channels:
-            ch = sk.channels[c]
-            if ch.kind == "position":
-                t[:, _AXIS[ch.axis]] = motion.frames[:, c]
+        t = local_translations(motion, i)
         local = local_rotations(motion, i)
         if j.parent < 0:
             pos[:, i] = t
