@@ -1,6 +1,6 @@
 """Benchmark of ``mocapgeo blend``: geodesic blends against linear blending, and speed.
 
-For walk/run pairs of CMU subject 16 (the issue's pairs and unseen ones) each take is cut to
+For walk/run pairs of CMU subject 16 (the issue's two and seven more) each take is cut to
 one gait cycle and made a loop (as ``blend --space shape`` does); then, at s = 0.25, 0.5,
 0.75, world-space foot skating and jerk, raw and dimensionless (``mocapgeo.ops.blendquality``),
 of:
@@ -29,6 +29,12 @@ linear, with and without the split and the band limit.  Then a take blended with
 frames later (what a linear mix does to jerk when the phases differ a little).  Last, per
 pair and s, the dimensionless jerk of all joints and of the feet, geodesic / linear.
 
+Held-out pairs: all 35 walk x run combinations of the subject-16 takes no session tuned on
+(``UNSEEN_PAIRS``), summary only.  Start offsets: a loop has no first frame, and the plain
+linear blend depends on where B's loop starts (the geodesic aligns the start): at s = 0.5 the
+linear blend with B's loop started k/16 of a cycle later, k = 0..15 (k = 0 is ``--linear``),
+against the geodesic, for the 9 pairs and the held-out ones.
+
 Speed: one blend of two 500-frame takes at M = 200 (open and shape), after compilation,
 single-threaded, CPU time (time.process_time), with and without cutting the takes to loops.
 
@@ -55,6 +61,17 @@ SAMPLES = ROOT / "data" / "samples"
 PAIRS = [("16_15", "16_35"), ("16_21", "16_45"), ("16_16", "16_36"), ("16_31", "16_55"),
          ("16_22", "16_46"), ("16_58", "16_56"), ("16_24", "16_37"), ("16_32", "16_46"),
          ("16_11", "16_38")]
+#: held-out pairs: every straight or veering walk and run of subject 16 that no session looked
+#: at while tuning the blend (walks 16_12-14, 16_23, 16_25, 16_26, 16_47; runs 16_39, 16_40,
+#: 16_48-50), all 35 combinations; only their summary is printed
+UNSEEN_WALKS = ("16_12", "16_13", "16_14", "16_23", "16_25", "16_26", "16_47")
+UNSEEN_RUNS = ("16_39", "16_40", "16_48", "16_49", "16_50")
+UNSEEN_PAIRS = [(w, r) for w in UNSEEN_WALKS for r in UNSEEN_RUNS]
+#: start offsets (periods) of B's loop at which the plain linear blend is measured: a loop
+#: has no distinguished first frame, and the linear blend, unlike the geodesic, depends on it
+OFFSETS = tuple(k / 16 for k in range(16))
+#: measures of the start-offset study (s = 0.5)
+OFFSET_METRICS = ("foot_skating", "jerk", "jerk_dimless", "foot_jerk_dimless", "jerk_smooth")
 #: measures printed per pair (see mocapgeo.ops.blendquality); the skating at half and double
 #: the contact height, and with the former single floor, checks that the contact detection
 #: does not decide the comparison
@@ -110,15 +127,16 @@ def pair_table(a_name: str, b_name: str) -> dict:
     return out
 
 
-def print_pair(t: dict, metric: str) -> tuple[float, float, float, float]:
-    """Print one measure; return (geo / linear mean over s, max over s of geo / worse input,
+def pair_rows(t: dict, metric: str, show: bool = True) -> tuple[float, float, float, float]:
+    """Print one measure (if ``show``); return (geo / linear mean over s, max over s of geo / worse input,
     max over s of geo and of linear / the inputs interpolated geometrically, A^(1-s) B^s)."""
     a, b = t["inputs"]["A"][metric], t["inputs"]["B"][metric]
     worst = max(a, b, TINY)
     interp = [max(a, TINY) ** (1 - s) * max(b, TINY) ** s for s in S_VALUES]
-    print(f"  {metric:<18} inputs A {a:10.4g}  B {b:10.4g}   A^(1-s) B^s "
-          + "  ".join(f"{v:10.4g}" for v in interp))
-    for name in METHODS:
+    if show:
+        print(f"  {metric:<18} inputs A {a:10.4g}  B {b:10.4g}   A^(1-s) B^s "
+              + "  ".join(f"{v:10.4g}" for v in interp))
+    for name in METHODS if show else ():
         vals = [q[metric] for q in t[name]]
         print(f"    {name:<8} " + "  ".join(f"s={s:.2f} {v:10.4g}" for s, v in
                                              zip(S_VALUES, vals))
@@ -127,6 +145,88 @@ def print_pair(t: dict, metric: str) -> tuple[float, float, float, float]:
     lin = [q[metric] for q in t["linear"]]
     return (np.mean(geo) / max(np.mean(lin), TINY), max(geo) / worst,
             max(g / i for g, i in zip(geo, interp)), max(v / i for v, i in zip(lin, interp)))
+
+
+def offset_study(a_name: str, b_name: str, t: dict) -> dict:
+    """{metric: (geodesic at s = 0.5, (len(OFFSETS),) plain linear blends at s = 0.5 with B's
+    loop started each offset later)}; t: the pair's :func:`pair_table` (its geodesic).
+
+    The linear blend with B's loop started delta periods later: B's curve and root read at
+    clip time delta + t (periodically, with the per-cycle drift), at equal normalized time;
+    delta = 0 is ``--linear`` itself.
+    """
+    import dataclasses
+
+    from mocapgeo import io
+    from mocapgeo.manifold import curves
+    from mocapgeo.ops import blend as bl
+
+    a, b = io.load(str(_path(a_name))), io.load(str(_path(b_name)))
+    ca, cb, _ = bl.prepare(a, b, "shape")
+    s, m = 0.5, ca.n_frames
+    g = bl.geometry(ca, cb, "shape", m, [s], linear=True)
+    ft, sk = ca.motion.frame_time, ca.motion.skeleton
+    n = bl.output_frames((1 - s) * ca.duration + s * cb.duration, ft, True)
+    grid = curves.sample_times(m, True)
+    lin = []
+    for delta in OFFSETS:
+        gd = dataclasses.replace(g, cb=curves.evaluate(g.cb, delta + grid, True,
+                                                       bl.RESAMPLE_KIND), shift=delta)
+        lin.append(_quality(bl.to_motion(bl.blend_curve(gd, s, True), gd, ca, cb, (1 - s, s),
+                                         ft, sk, n, "linear")[0]))
+    shift = bl.geometry(ca, cb, "shape", m, [s], linear="aligned").shift
+    gd = dataclasses.replace(g, cb=curves.evaluate(g.cb, shift + grid, True, bl.RESAMPLE_KIND),
+                             shift=shift)
+    at_aligned = _quality(bl.to_motion(bl.blend_curve(gd, s, True), gd, ca, cb, (1 - s, s), ft,
+                                       sk, n, "linear")[0])
+    geo = t["geo"][S_VALUES.index(s)]
+    out = {k: (geo[k], np.array([q[k] for q in lin])) for k in OFFSET_METRICS}
+    out["aligned_start"] = (shift, at_aligned["jerk_dimless"],
+                            t["lin-reg"][S_VALUES.index(s)]["jerk_dimless"])
+    return out
+
+
+def print_offsets(studies: list, label: str, per_pair: bool) -> None:
+    """Print the start-offset study of several pairs (see :func:`offset_study`)."""
+    print(f"== {label}: geodesic vs the plain linear blend with B's loop started "
+          f"{len(OFFSETS)} ways (offsets k/{len(OFFSETS)} of its cycle; 0 = --linear), s = 0.5")
+    if per_pair:
+        print(f"  {'pair':<16}" + "".join(f"{k:>24}" for k in OFFSET_METRICS))
+        for a_name, b_name, st in studies:
+            cells = [f"{geo / np.median(lin):5.2f} {geo / lin.min():5.2f} "
+                     f"{int((geo < lin).sum()):2d}/{len(lin)}" for geo, lin in
+                     (st[k] for k in OFFSET_METRICS)]
+            print(f"  {a_name + '->' + b_name:<16}" + "".join(f"{c:>24}" for c in cells))
+        print("  (each cell: geodesic / linear median over the offsets, geodesic / the lowest "
+              "linear, and at how many offsets the geodesic is lower)")
+        print("  DJ at s = 0.5: --linear; the linear blend with B's loop started at the aligned "
+              "start (no warp); the registration blend; the geodesic")
+        for a_name, b_name, st in studies:
+            shift, dj_start, dj_reg = st["aligned_start"]
+            print(f"  {a_name + '->' + b_name:<16}{st['jerk_dimless'][1][0]:8.1f}  start "
+                  f"{shift:+.3f} cycles {dj_start:8.1f}  {dj_reg:8.1f}  "
+                  f"{st['jerk_dimless'][0]:8.1f}")
+    for k in OFFSET_METRICS:
+        geo = np.array([st[k][0] for _, _, st in studies])
+        lin = np.array([st[k][1] for _, _, st in studies])
+        below = geo[:, None] < lin
+        print(f"  {k:<18} geodesic lower at {int(below.sum())}/{below.size} (pair, offset); "
+              f"below the linear median on {int((geo < np.median(lin, axis=1)).sum())}"
+              f"/{len(geo)} pairs, below every offset on {int(below.all(axis=1).sum())}"
+              f"/{len(geo)}; geodesic / linear median {np.min(geo / np.median(lin, axis=1)):.2f}"
+              f"..{np.max(geo / np.median(lin, axis=1)):.2f}")
+
+
+def print_criteria(summary: list, label: str) -> None:
+    """The issue's criteria over the pairs of ``summary`` [(a, b, rows)]."""
+    print(f"== the issue's criteria, {label}: geodesic below linear (mean over s), geodesic "
+          f"within {WORSE_INPUT_BOUND}x the worse input (max over s)")
+    for m in CRITERIA:
+        col = np.array([rows[m] for _, _, rows in summary])
+        print(f"  {m:<18} below linear {int((col[:, 0] < 1).sum())}/{len(col)} "
+              f"(ratio {col[:, 0].min():.2f}..{col[:, 0].max():.2f})   within "
+              f"{WORSE_INPUT_BOUND}x worse input {int((col[:, 1] <= WORSE_INPUT_BOUND).sum())}"
+              f"/{len(col)} (max {col[:, 1].max():.2f})")
 
 
 def _peak(motion) -> float:
@@ -298,7 +398,7 @@ def main(argv: list[str]) -> int:
         t = pair_table(a_name, b_name)
         rows = {}
         for metric in METRICS:
-            rows[metric] = print_pair(t, metric)
+            rows[metric] = pair_rows(t, metric)
         summary.append((a_name, b_name, rows))
         per_s.append((a_name, b_name, t))
     print("== summary per pair: geo/linear (mean over s), geo/worse input (max over s)")
@@ -316,13 +416,7 @@ def main(argv: list[str]) -> int:
               f"{int((col[:, 1] <= 1.1).sum())}/{len(col)})  interp: geo "
               f"{col[:, 2].min():.2f}..{col[:, 2].max():.2f}, linear "
               f"{col[:, 3].min():.2f}..{col[:, 3].max():.2f}")
-    print("== the issue's criteria: geodesic below linear (mean over s), geodesic within "
-          f"{WORSE_INPUT_BOUND}x the worse input (max over s)")
-    for m in CRITERIA:
-        col = np.array([rows[m] for _, _, rows in summary])
-        print(f"  {m:<18} below linear {int((col[:, 0] < 1).sum())}/{len(col)}   within "
-              f"{WORSE_INPUT_BOUND}x worse input {int((col[:, 1] <= WORSE_INPUT_BOUND).sum())}"
-              f"/{len(col)} (max {col[:, 1].max():.2f})")
+    print_criteria(summary, f"the {len(summary)} pairs above")
     print("== dimensionless jerk per s, all joints · feet: inputs A, B; geodesic / linear")
     for a_name, b_name, t in per_s:
         dj = [f"{t['inputs'][k]['jerk_dimless']:.0f} · {t['inputs'][k]['foot_jerk_dimless']:.0f}"
@@ -330,6 +424,25 @@ def main(argv: list[str]) -> int:
         cells = [" / ".join(f"{q[m]:.0f}" for q in t[name]) for m in
                  ("jerk_dimless", "foot_jerk_dimless") for name in ("geo", "linear")]
         print(f"| {a_name} -> {b_name} | {dj[0]} | {dj[1]} | " + " | ".join(cells) + " |")
+    studies = [(a_name, b_name, offset_study(a_name, b_name, t)) for a_name, b_name, t in per_s]
+    print_offsets(studies, f"the {len(studies)} pairs above", per_pair=True)
+    if SUBJECT16.is_dir() and not quick:
+        from mocapgeo.errors import MocapError
+
+        unseen, unseen_studies, skipped = [], [], []
+        for a_name, b_name in UNSEEN_PAIRS:
+            try:
+                t = pair_table(a_name, b_name)
+            except MocapError as e:
+                skipped.append(f"{a_name}/{b_name}: {e}")
+                continue
+            unseen.append((a_name, b_name, {m: pair_rows(t, m, show=False) for m in METRICS}))
+            unseen_studies.append((a_name, b_name, offset_study(a_name, b_name, t)))
+        label = f"{len(unseen)} held-out pairs ({', '.join(UNSEEN_WALKS)} x {', '.join(UNSEEN_RUNS)})"
+        print_criteria(unseen, label)
+        for line in skipped:
+            print(f"  skipped {line}")
+        print_offsets(unseen_studies, f"the {len(unseen)} held-out pairs", per_pair=False)
     for a_name, b_name in (STAGE_PAIRS if SUBJECT16.is_dir() and not quick else pairs[:1]):
         stage_table(a_name, b_name)
     self_blend()

@@ -680,6 +680,53 @@ def test_cycle_counts_matched(shape_clips):
     assert tried["1:1"] == min(tried.values())
 
 
+@pytest.mark.parametrize("k", [2, 3])
+def test_repeated_cycle_is_the_loop_turned_and_moved_each_cycle(run, k):
+    one = bl.find_cycle(run, cycles=1)
+    assert one.turn != 0.0                # the sample run veers a little: the turn matters
+    rep = bl.repeat_cycle(one, k)
+    m = one.n_frames
+    assert rep.n_frames == k * m and rep.loop.n_frames == k * m + 1
+    assert rep.repeats == k and rep.cycles == k
+    p1, pk = world_positions(one.loop), world_positions(rep.loop)
+    spin = Rotation.from_rotvec([0.0, one.turn, 0.0])
+    o = p1[0, 0]
+    d = np.array([one.displacement[0], 0.0, one.displacement[1]])
+    expect = p1[:m]
+    for j in range(k):
+        assert np.abs(pk[j * m:(j + 1) * m] - expect).max() < 1e-9
+        expect = spin.apply((expect - o).reshape(-1, 3)).reshape(expect.shape) + o + d
+    # the frame after the last cycle is the next cycle's first pose, as for one cycle
+    assert np.abs(pk[k * m] - expect[0]).max() < 1e-9
+    np.testing.assert_allclose(pk[m], p1[m], atol=1e-9)
+    # the k-cycle loop drifts by k turns and the summed displacements
+    tr = bl.make_clip(rep.loop, 0, rep.n_frames, closed=True).root
+    assert tr.psi[-1] - tr.psi[0] == pytest.approx(k * one.turn, abs=1e-9)
+    assert rep.turn == pytest.approx(k * one.turn)
+    np.testing.assert_allclose(pk[k * m, 0, [0, 2]] - o[[0, 2]], rep.displacement, atol=1e-9)
+
+
+def test_a_take_too_short_for_two_cycles_has_its_cycle_repeated(run):
+    short = run.with_frames(run.frames[:150])      # one run cycle is ~95 frames
+    assert bl.find_cycle(short, cycles=2) is not None
+    cyc = bl.find_cycle(short, cycles=2)
+    assert cyc.repeats == 2 and cyc.n_frames == 2 * cyc.window.n_frames
+
+
+@needs_shared
+def test_a_double_period_walk_matches_a_short_run_played_twice():
+    """16_39 (147 frames) holds one run cycle; 16_26's detected period holds two gait cycles.
+    Matched 1:1 the blend warped two strides onto one and skated 1.09x the worse input."""
+    a = _load("16_26.amc", SUBJECT16)
+    b = _load("16_39.amc", SUBJECT16)
+    ca, cb, cut = bl.prepare(a, b, "shape")
+    assert (cut["a"]["cycles"], cut["b"]["cycles"], cut["b"]["repeats"]) == (1, 2, 2)
+    worse = max(quality.foot_skating(c.motion.with_frames(c.motion.frames[:c.n_frames]))
+                for c in (ca, cb))
+    res = bl.blend_clips(ca, cb, [0.5], space="shape")
+    assert quality.foot_skating(res.motions[0]) < 0.5 * worse
+
+
 @needs_shared
 def test_two_run_cycles_match_a_double_period_walk():
     a = _load("16_24.amc", SUBJECT16)     # its detected period holds two gait cycles

@@ -58,6 +58,13 @@ def _space(space: str, a, b, rep) -> str:
     return chosen
 
 
+def _loop_text(name: str, cut: dict) -> str:
+    """'A frames 66..203 (1 cycle(s))', or '... played 2 times' for a repeated cycle."""
+    w = cut["window"]
+    times = f" played {cut['repeats']} times" if cut.get("repeats", 1) > 1 else ""
+    return f"{name} frames {w[0]}..{w[1] - 1}{times} ({cut['cycles']} cycle(s))"
+
+
 def _s_text(s: float) -> str:
     return f"{s:.2f}"
 
@@ -220,9 +227,7 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
              f"length {res.report['length']:.4f}")
     cut = res.report.get("cut", {})
     if "a" in cut:
-        rep.detail(f"loops: A frames {cut['a']['window'][0]}..{cut['a']['window'][1] - 1} "
-                   f"({cut['a']['cycles']} cycle(s)), B frames {cut['b']['window'][0]}.."
-                   f"{cut['b']['window'][1] - 1} ({cut['b']['cycles']} cycle(s))")
+        rep.detail("loops: " + ", ".join(_loop_text(k, cut[k.lower()]) for k in "AB"))
     if "alignment" in geo:
         al = geo["alignment"]
         rep.detail(f"alignment: start shift {al['shift']:+.3f} periods, distance "

@@ -172,15 +172,25 @@ def make_clip(motion: Motion, start: int = 0, stop: int | None = None, closed: b
 
 @dataclass(frozen=True, eq=False)
 class Cycle:
-    """A take cut to whole gait cycles and made a C1 loop: ``loop`` (M + 1 frames: the M of
-    the loop and, when the root travels, the next cycle's first pose, turned and moved by the
-    per-cycle drift), the ``window`` of the take it came from, loopify's ``report`` and the
-    gait ``cycles`` asked for (None for a window given by hand)."""
+    """A take cut to whole gait cycles and made a C1 loop: ``loop`` (its ``n_frames`` and,
+    when the root travels, the next cycle's first pose, turned and moved by the per-cycle
+    drift), the ``window`` of the take it came from, loopify's ``report``, the gait
+    ``cycles`` asked for (None for a window given by hand), the per-cycle ``turn`` (radians)
+    and world ``displacement`` ((2,) x, z) of the root, and ``repeats``: how many times the window's
+    cycle is played (more than 1 for a take too short to hold the cycles asked for)."""
 
     loop: Motion
     window: object
     report: dict
     cycles: int | None = None
+    turn: float = 0.0
+    displacement: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    repeats: int = 1
+
+    @property
+    def n_frames(self) -> int:
+        """Frames of one period of the loop."""
+        return self.window.n_frames * self.repeats
 
 
 def find_cycle(motion: Motion, start: int | None = None, end: int | None = None,
@@ -188,6 +198,8 @@ def find_cycle(motion: Motion, start: int | None = None, end: int | None = None,
     """The take as a loop of ``cycles`` gait cycles (loop helper's window search and loopify).
 
     Returns None when no gait cycle is found (the take is not cyclic) and no window is given.
+    When the take is too short for ``cycles`` (> 1) cycles but holds one, that cycle is
+    repeated (:func:`repeat_cycle`).
     """
     from mocapgeo.ops import loop
 
@@ -197,15 +209,49 @@ def find_cycle(motion: Motion, start: int | None = None, end: int | None = None,
     except MocapError:
         if start is not None and end is not None:
             raise
+        if cycles is not None and cycles > 1:
+            one = find_cycle(motion, start, end, 1)
+            return None if one is None else repeat_cycle(one, cycles)
         return None
     frames = res.motion.frames
+    turn, disp = 0.0, np.zeros(2)
     if rootblend.has_root_motion(res.motion):
         turn = float(res.split.turn)
         disp = np.asarray(res.displacement, dtype=np.float64)
-        frames = np.vstack([frames, rootblend.next_cycle_frame(res.motion, turn, disp)])
+        nxt = rootblend.next_cycle(res.motion.with_frames(frames[:1]), turn, disp)
+        frames = np.vstack([frames, nxt])
     loop_motion = res.motion.with_frames(frames, source=motion.source)
     return Cycle(loop_motion, res.window, res.report,
-                 cycles if (start is None or end is None) else None)
+                 cycles if (start is None or end is None) else None, turn, disp)
+
+
+def repeat_cycle(cyc: Cycle, k: int) -> Cycle:
+    """``cyc``'s loop played k times in a row: cycle j turned and moved by j per-cycle drifts
+    (about the loop's first root position), then the pose after the last one."""
+    m = cyc.n_frames
+    period = cyc.loop.frames[:m]
+    if not rootblend.has_root_motion(cyc.loop):
+        frames = np.tile(period, (k, 1))
+    else:
+        _, pos_cols = rootblend.root_columns(cyc.loop)
+        origin = period[0, pos_cols]
+        parts = [period]
+        for _ in range(k):
+            parts.append(rootblend.next_cycle(cyc.loop.with_frames(parts[-1]), cyc.turn,
+                                              cyc.displacement, origin))
+        frames = np.vstack(parts[:k] + [parts[k][:1]])
+    return Cycle(cyc.loop.with_frames(frames), cyc.window, cyc.report,
+                 None if cyc.cycles is None else cyc.cycles * k, cyc.turn * k,
+                 _drift(cyc.turn, cyc.displacement, k), cyc.repeats * k)
+
+
+def _drift(turn: float, displacement: np.ndarray, k: int) -> np.ndarray:
+    """(2,) world root travel (x, z) of k cycles: the first moves ``displacement``, each
+    next one the same turned by ``turn`` radians more."""
+    total = np.zeros(2)
+    for j in range(k):
+        total = total + rootblend.yaw2(j * turn) @ displacement
+    return total
 
 
 def is_cyclic(motion: Motion) -> bool:
@@ -625,10 +671,11 @@ def prepare(a: Motion, b: Motion, space: str, windows=None, cycles=None
         if cyc is None:
             raise MocapError(f"no gait cycle found, so no loop to blend in {space!r} space "
                              "(use --space open, or give the loop window)", mo.source or None)
-        clips.append(make_clip(cyc.loop, 0, cyc.window.n_frames, closed=True))
+        clips.append(make_clip(cyc.loop, 0, cyc.n_frames, closed=True))
         w = cyc.window
         cut[key] = {"window": [int(w.start), int(w.end)], "cycles": cyc.cycles,
-                    "loop_seam": cyc.report.get("after"), "loop_change": cyc.report.get("change")}
+                    "repeats": cyc.repeats, "loop_seam": cyc.report.get("after"),
+                    "loop_change": cyc.report.get("change")}
     if tried:
         cut["cycle_pairs_tried"] = tried
     _check_roots(clips, b)
@@ -667,8 +714,8 @@ def matched_cycles(a: Motion, b: Motion, pairs=CYCLE_PAIRS, cache: dict | None =
         ca, cb = cyc(a, ka), cyc(b, kb)
         if ca is None or cb is None:
             continue
-        clip_a = make_clip(ca.loop, 0, ca.window.n_frames, closed=True)
-        clip_b = make_clip(cb.loop, 0, cb.window.n_frames, closed=True)
+        clip_a = make_clip(ca.loop, 0, ca.n_frames, closed=True)
+        clip_b = make_clip(cb.loop, 0, cb.n_frames, closed=True)
         m = min(MATCH_SAMPLES, clip_a.n_frames)
         qa = cc.project(clip_srv(resample_clip(clip_a, m), True, clip_a).q)
         cbm = resample_clip(clip_b, m)

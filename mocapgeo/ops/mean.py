@@ -67,9 +67,9 @@ def clips_for(motions: list[Motion], space: str) -> tuple[list[bl.Clip], list[di
         if cyc is None:
             raise MocapError(f"no gait cycle found, so no loop to average in {space!r} space "
                              "(use --space open)", mo.source or None)
-        clips.append(bl.make_clip(cyc.loop, 0, cyc.window.n_frames, closed=True))
+        clips.append(bl.make_clip(cyc.loop, 0, cyc.n_frames, closed=True))
         cuts.append({"window": [int(cyc.window.start), int(cyc.window.end)],
-                     "cycles": cyc.cycles})
+                     "cycles": cyc.cycles, "repeats": cyc.repeats})
     if len({c.root is None for c in clips}) > 1:
         raise MocapError("cannot average: some roots lack 3 rotation and 3 position channels")
     return clips, cuts

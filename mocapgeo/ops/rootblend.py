@@ -211,23 +211,33 @@ def root_values(motion: Motion, psi: np.ndarray, tilt: np.ndarray, planar: np.nd
     return angles, pos
 
 
-def next_cycle_frame(motion: Motion, turn: float, displacement: np.ndarray) -> np.ndarray:
-    """(C,) frame values of the pose after a loop's last frame: frame 0 turned by ``turn``
-    (radians) about the vertical through its root, then moved by ``displacement`` (x, z)."""
+def next_cycle(motion: Motion, turn: float, displacement: np.ndarray,
+               origin: np.ndarray | None = None) -> np.ndarray:
+    """(F, C) frame values of ``motion``'s frames one gait cycle later: each pose turned by
+    ``turn`` (radians) about the vertical through ``origin`` (the root's (x, y, z) position
+    channels; default frame 0's), then moved by ``displacement`` (x, z).
+
+    Frame 0 of the result is the pose after a loop's last frame.  Applied j times with the
+    same origin it gives cycle j of a loop (the displacement turning with the heading).
+    """
     sk = motion.skeleton
     root = sk.joints[0]
     rot_cols, pos_cols = root_columns(motion)
-    first = motion.with_frames(motion.frames[:1])
-    turned = Rotation.from_rotvec(turn * _unit(UP)) * local_rotations(first, 0)
-    angles = _to_euler(turned, root)[0]
+    spin = Rotation.from_rotvec(turn * _unit(UP))
+    turned = spin * local_rotations(motion, 0)
+    angles = _to_euler(turned, root)
     if sk.angle_unit == "deg":
         angles = np.rad2deg(angles)
-    out = np.array(motion.frames[0])
-    # the Euler branch nearest frame 0's values keeps the unwrapped track continuous
+    out = np.array(motion.frames)
+    # the Euler branch nearest each frame's own values keeps the unwrapped track continuous
     turns = 360.0 if sk.angle_unit == "deg" else 2 * np.pi
-    out[rot_cols] = angles + turns * np.round((out[rot_cols] - angles) / turns)
-    out[pos_cols[GROUND[0]]] += displacement[0]
-    out[pos_cols[GROUND[1]]] += displacement[1]
+    out[:, rot_cols] = angles + turns * np.round((out[:, rot_cols] - angles) / turns)
+    pos = motion.frames[:, pos_cols]
+    o = pos[0] if origin is None else np.asarray(origin, dtype=np.float64)
+    moved = spin.apply(pos - o) + o
+    moved[:, GROUND[0]] += displacement[0]
+    moved[:, GROUND[1]] += displacement[1]
+    out[:, pos_cols] = moved
     return out
 
 
