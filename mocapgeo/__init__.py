@@ -11,7 +11,7 @@ Layout (data flows one way: file -> Motion -> curve -> geometry -> curve -> Moti
 Sub-packages are imported lazily so that ``mocapgeo --help`` stays instant.
 """
 
-__version__ = "0.3.0"
+__version__ = "0.3.1"
 
 from mocapgeo.errors import MocapError
 

@@ -195,6 +195,18 @@ def test_closed_distance_is_a_geodesic_on_closed_curves():
     assert chord - 1e-9 <= d[0] <= np.pi  # not shorter than the great circle of L2
 
 
+@pytest.mark.parametrize("metric", ["closed", "shape", "open"])
+def test_values_do_not_follow_the_content_keys(metric):
+    """The keys carry the mocapgeo version; reversing their order (what a version bump could
+    do) must leave every value as it was, bit for bit (0.3.0 moved closed ones by 2e-5)."""
+    cs = synthetic_set(5)
+    opts = dist.DistanceOptions(metric, cs.options)
+    m = dist.distance_matrix(cs, opts).matrix
+    flipped = CurveSet(cs.names, cs.paths, cs.sha256, tuple(f"{9 - i}" for i in range(5)),
+                       cs.curves, cs.options)
+    assert np.array_equal(dist.distance_matrix(flipped, opts).matrix, m)
+
+
 def test_failed_pairs_are_reported_not_written(monkeypatch):
     cs = synthetic_set(4)
 

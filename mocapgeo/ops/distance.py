@@ -127,9 +127,11 @@ def _open(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def _closed(a: np.ndarray, b: np.ndarray) -> float:
+    """Path-straightening length, started from the curve of smaller bytes (so the value does
+    not depend on the pair's order, which follows the version-bearing content keys)."""
     from mocapgeo.manifold import geodesic
 
-    return float(geodesic.path_straighten(a, b, closed=True).length)
+    return float(geodesic.distance(a, b, closed=True))
 
 
 def _shape(a, b) -> float:
