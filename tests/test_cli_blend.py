@@ -136,3 +136,23 @@ def test_mean_linear_baseline_matches_the_library(tmp_path):
     assert "linear" in r.stderr and json.loads(rep.read_text())["method"] == "linear"
     lib = mean_motion([io.load(WALK), io.load(RUN)], space="shape", fit_feet=False, linear=True)
     assert out.read_text() == io.dumps(lib.motion, "bvh")
+
+
+def test_a_short_take_plays_its_cycle_twice_on_the_command_line(tmp_path):
+    """--cycles 1:2 against a run cut to 150 frames (one cycle of ~95): the loop repeats it."""
+    import shutil
+
+    from mocapgeo import io
+
+    shutil.copy(SAMPLES / "16.asf", tmp_path / "16.asf")
+    short = tmp_path / "run_short.amc"
+    run = io.load(RUN)
+    io.save(run.with_frames(run.frames[:150]), str(short))
+    r = mg("blend", WALK, short, "-s", 0.5, "--cycles", "1:2", "-o", tmp_path / "b.bvh",
+           "--report", tmp_path / "r.json", "-v")
+    assert r.returncode == 0, r.stderr
+    assert "played 2 times (2 cycle(s))" in r.stderr
+    cut = json.loads((tmp_path / "r.json").read_text())["cut"]
+    assert (cut["b"]["cycles"], cut["b"]["repeats"]) == (2, 2)
+    out = io.load(str(tmp_path / "b.bvh"))
+    assert out.n_frames > 150          # the blend spans the walk's cycle and two run cycles
