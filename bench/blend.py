@@ -206,6 +206,7 @@ def print_offsets(studies: list, label: str, per_pair: bool) -> None:
             print(f"  {a_name + '->' + b_name:<16}{st['jerk_dimless'][1][0]:8.1f}  start "
                   f"{shift:+.3f} cycles {dj_start:8.1f}  {dj_reg:8.1f}  "
                   f"{st['jerk_dimless'][0]:8.1f}")
+    print_lower_cases(studies)
     for k in OFFSET_METRICS:
         geo = np.array([st[k][0] for _, _, st in studies])
         lin = np.array([st[k][1] for _, _, st in studies])
@@ -215,6 +216,21 @@ def print_offsets(studies: list, label: str, per_pair: bool) -> None:
               f"/{len(geo)} pairs, below every offset on {int(below.all(axis=1).sum())}"
               f"/{len(geo)}; geodesic / linear median {np.min(geo / np.median(lin, axis=1)):.2f}"
               f"..{np.max(geo / np.median(lin, axis=1)):.2f}")
+
+
+def print_lower_cases(studies: list) -> None:
+    """Where the linear blend's DJ is the lower one: how far B's start is from the aligned
+    start (cycles, circular)."""
+    dist = []
+    for _, _, st in studies:
+        geo, lin = st["jerk_dimless"]
+        lose = np.array(OFFSETS)[geo >= lin]
+        dist += list(np.abs((lose - st["aligned_start"][0] + 0.5) % 1.0 - 0.5))
+    if dist:
+        d = np.array(dist)
+        print(f"  where the linear DJ is lower ({len(d)} cases): distance of B's start from the "
+              f"aligned start, median {np.median(d):.3f}, 90 % within {np.quantile(d, 0.9):.3f}, "
+              f"{int((d > 0.4).sum())} beyond 0.4 cycles")
 
 
 def print_criteria(summary: list, label: str) -> None:
@@ -443,6 +459,8 @@ def main(argv: list[str]) -> int:
         for line in skipped:
             print(f"  skipped {line}")
         print_offsets(unseen_studies, f"the {len(unseen)} held-out pairs", per_pair=False)
+        print("== both sets")
+        print_lower_cases(studies + unseen_studies)
     for a_name, b_name in (STAGE_PAIRS if SUBJECT16.is_dir() and not quick else pairs[:1]):
         stage_table(a_name, b_name)
     self_blend()
