@@ -20,6 +20,7 @@ demo: venv
 	$(BIN)/mocapgeo info $(SAMPLES)/16_15.amc $(SAMPLES)/16_35.amc
 	$(BIN)/mocapgeo convert $(SAMPLES)/16_15.amc -o $(OUT)/16_15.bvh
 	$(BIN)/mocapgeo loopify $(SAMPLES)/16_35.amc -o $(OUT)/16_35_loop.bvh --report $(OUT)/16_35_seam.json
+	$(BIN)/mocapgeo blend $(SAMPLES)/16_15.amc $(SAMPLES)/16_35.amc -s 0.5 -o $(OUT)/walk_run_0.50.bvh
 	$(BIN)/mocapgeo distance $(SAMPLES)/*.amc --metric shape -o - | $(BIN)/mocapgeo cluster - -k 2
 
 test: venv
