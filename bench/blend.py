@@ -128,8 +128,9 @@ def pair_table(a_name: str, b_name: str) -> dict:
 
 
 def pair_rows(t: dict, metric: str, show: bool = True) -> tuple[float, float, float, float]:
-    """Print one measure (if ``show``); return (geo / linear mean over s, max over s of geo / worse input,
-    max over s of geo and of linear / the inputs interpolated geometrically, A^(1-s) B^s)."""
+    """Print one measure (if ``show``); return (geo / linear mean over s, max over s of
+    geo / worse input, max over s of geo and of linear / the inputs interpolated
+    geometrically, A^(1-s) B^s)."""
     a, b = t["inputs"]["A"][metric], t["inputs"]["B"][metric]
     worst = max(a, b, TINY)
     interp = [max(a, TINY) ** (1 - s) * max(b, TINY) ** s for s in S_VALUES]
@@ -168,17 +169,16 @@ def offset_study(a_name: str, b_name: str, t: dict) -> dict:
     ft, sk = ca.motion.frame_time, ca.motion.skeleton
     n = bl.output_frames((1 - s) * ca.duration + s * cb.duration, ft, True)
     grid = curves.sample_times(m, True)
-    lin = []
-    for delta in OFFSETS:
+
+    def linear_at(delta: float) -> dict:
         gd = dataclasses.replace(g, cb=curves.evaluate(g.cb, delta + grid, True,
                                                        bl.RESAMPLE_KIND), shift=delta)
-        lin.append(_quality(bl.to_motion(bl.blend_curve(gd, s, True), gd, ca, cb, (1 - s, s),
-                                         ft, sk, n, "linear")[0]))
+        return _quality(bl.to_motion(bl.blend_curve(gd, s, True), gd, ca, cb, (1 - s, s), ft,
+                                     sk, n, "linear")[0])
+
+    lin = [linear_at(delta) for delta in OFFSETS]
     shift = bl.geometry(ca, cb, "shape", m, [s], linear="aligned").shift
-    gd = dataclasses.replace(g, cb=curves.evaluate(g.cb, shift + grid, True, bl.RESAMPLE_KIND),
-                             shift=shift)
-    at_aligned = _quality(bl.to_motion(bl.blend_curve(gd, s, True), gd, ca, cb, (1 - s, s), ft,
-                                       sk, n, "linear")[0])
+    at_aligned = linear_at(shift)
     geo = t["geo"][S_VALUES.index(s)]
     out = {k: (geo[k], np.array([q[k] for q in lin])) for k in OFFSET_METRICS}
     out["aligned_start"] = (shift, at_aligned["jerk_dimless"],
