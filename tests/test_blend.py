@@ -708,9 +708,8 @@ def test_repeated_cycle_is_the_loop_turned_and_moved_each_cycle(run, k):
 
 def test_a_take_too_short_for_two_cycles_has_its_cycle_repeated(run):
     short = run.with_frames(run.frames[:150])      # one run cycle is ~95 frames
-    assert bl.find_cycle(short, cycles=2) is not None
     cyc = bl.find_cycle(short, cycles=2)
-    assert cyc.repeats == 2 and cyc.n_frames == 2 * cyc.window.n_frames
+    assert cyc is not None and cyc.repeats == 2 and cyc.n_frames == 2 * cyc.window.n_frames
 
 
 @needs_shared
