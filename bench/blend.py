@@ -43,7 +43,6 @@ single-threaded, CPU time (time.process_time), with and without cutting the take
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from pathlib import Path
@@ -53,11 +52,8 @@ from mocapgeo.threads import single_blas_thread
 single_blas_thread()
 
 import numpy as np
+from _paths import SAMPLES, SUBJECT16
 
-ROOT = Path(__file__).resolve().parent.parent
-SHARED = Path(os.environ.get("MOCAPGEO_SHARED", ROOT.parent / "shared")) / "data"
-SUBJECT16 = SHARED / "cmu" / "subject16"
-SAMPLES = ROOT / "data" / "samples"
 PAIRS = [("16_15", "16_35"), ("16_21", "16_45"), ("16_16", "16_36"), ("16_31", "16_55"),
          ("16_22", "16_46"), ("16_58", "16_56"), ("16_24", "16_37"), ("16_32", "16_46"),
          ("16_11", "16_38")]

@@ -31,11 +31,8 @@ from mocapgeo.threads import single_blas_thread
 single_blas_thread()
 
 import numpy as np
+from _paths import SAMPLES, SUBJECT16
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SUBJECT16 = os.path.join(os.environ.get("MOCAPGEO_SHARED", os.path.join(ROOT, "..", "shared")),
-                         "data", "cmu", "subject16")
-SAMPLES = os.path.join(ROOT, "data", "samples")
 #: the commit whose alignment code (session 1: polyline action) is the speed/accuracy baseline
 BASELINE_COMMIT = "736bcbd"
 #: root translation scale (length units per radian) that makes n = 62

@@ -33,13 +33,11 @@ from mocapgeo.threads import single_blas_thread
 single_blas_thread()              # one BLAS thread, as the command line runs (before numpy)
 
 import numpy as np
+from _paths import ROOT, SAMPLES, SHARED
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-SHARED = os.path.join(os.environ.get("MOCAPGEO_SHARED", os.path.join(ROOT, "..", "shared")),
-                      "data")
+sys.path.insert(0, str(ROOT))
 SOURCE_BVH = os.path.join(SHARED, "bvh", "cmu-imusim-motionbuilder", "16_15.bvh")
-SAMPLE_AMC = os.path.join(ROOT, "data", "samples", "16_15.amc")
+SAMPLE_AMC = os.path.join(SAMPLES, "16_15.amc")
 #: issue 2's target for reading the 100,000-frame file
 TARGET_S = 1.0
 

@@ -32,8 +32,8 @@ from mocapgeo.threads import single_blas_thread
 single_blas_thread()              # one BLAS thread, as the command line runs (before numpy)
 
 import numpy as np
+from _paths import ROOT, SAMPLES, SHARED
 
-ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from mocapgeo.io import load
@@ -110,11 +110,11 @@ def speed(path: Path) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", default=str(ROOT.parent / "shared" / "data"))
+    ap.add_argument("--data", default=str(SHARED))
     args = ap.parse_args()
     data = Path(args.data)
     paths = [data / "cmu" / "subject16" / f"{t}.amc" for t in TAKES] + [data / o for o in OTHERS]
-    paths = [p for p in paths if p.is_file()] or [ROOT / "data" / "samples" / f"{t}.amc"
+    paths = [p for p in paths if p.is_file()] or [SAMPLES / f"{t}.amc"
                                                   for t in ("16_15", "16_35")]
     print(f"{'take':34s} {'seam jerk':>17s} {'added jerk':>17s} {'RMS change':>17s} "
           f"{'max change':>17s}")

@@ -22,10 +22,8 @@ from mocapgeo.threads import single_blas_thread
 single_blas_thread()              # one BLAS thread, as the command line runs (before numpy)
 
 import numpy as np
+from _paths import SUBJECT16
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SUBJECT16 = os.path.join(os.environ.get("MOCAPGEO_SHARED", os.path.join(ROOT, "..", "shared")),
-                         "data", "cmu", "subject16")
 #: the speed targets of issue 6 (seconds of wall time for the 58 x 58 matrix at M = 100, -j 2)
 TARGETS = {"open": 5.0, "shape": 60.0}
 MATRIX_SAMPLES = 100

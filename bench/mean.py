@@ -24,7 +24,6 @@ is compared with the shape-space blend at s = 0.5 (the same thing in spirit).
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from pathlib import Path
@@ -34,11 +33,8 @@ from mocapgeo.threads import single_blas_thread
 single_blas_thread()
 
 import numpy as np
+from _paths import SAMPLES, SUBJECT16
 
-ROOT = Path(__file__).resolve().parent.parent
-SHARED = Path(os.environ.get("MOCAPGEO_SHARED", ROOT.parent / "shared")) / "data"
-SUBJECT16 = SHARED / "cmu" / "subject16"
-SAMPLES = ROOT / "data" / "samples"
 #: the session-2 code (before the split reached the mean)
 BASELINE_COMMIT = "7d2dadfade5b26723c592962c96e9c2c20ba07a5"
 WALKS = ("16_15", "16_16", "16_21", "16_22", "16_31", "16_32")

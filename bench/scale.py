@@ -37,10 +37,8 @@ single_blas_thread()
 import time
 
 import numpy as np
+from _paths import SUBJECT16
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SUBJECT16 = os.path.join(os.environ.get("MOCAPGEO_SHARED", os.path.join(ROOT, "..", "shared")),
-                         "data", "cmu", "subject16")
 #: largest warp amplitude a (|a| < 1/pi keeps the warp increasing)
 WARP = 0.05
 #: targets of issue 7

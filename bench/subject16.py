@@ -29,10 +29,8 @@ from mocapgeo.threads import single_blas_thread
 
 single_blas_thread()              # as the command line runs; before numpy is imported
 
-ROOT = Path(__file__).resolve().parent.parent
-SHARED = Path(os.environ.get("MOCAPGEO_SHARED", ROOT.parent / "shared")) / "data"
-SUBJECT16 = SHARED / "cmu" / "subject16"
-LABELS = ROOT / "data" / "labels"
+from _paths import LABELS, ROOT, SUBJECT16
+
 FIGURE = ROOT / "docs" / "img" / "subject16_dendrograms.png"
 
 METRICS = ("l2", "open", "closed", "shape")

@@ -45,7 +45,6 @@ import argparse
 import copy
 import hashlib
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -60,10 +59,11 @@ single_blas_thread()              # one BLAS thread, as the command line runs (b
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
-SHARED = Path(os.environ.get("MOCAPGEO_SHARED", ROOT.parent / "shared")) / "data"
-SUBJECT16 = SHARED / "cmu" / "subject16"
-LABELS = ROOT / "data" / "labels" / "subject16.tsv"
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # bench/, for _paths
+from _paths import LABELS as LABEL_DIR
+from _paths import ROOT, SUBJECT16, append_lines
+
+LABELS = LABEL_DIR / "subject16.tsv"
 MOCAPGEO = ROOT / ".venv" / "bin" / "mocapgeo"
 #: per-bone length factors of a synthetic subject
 LENGTH_RANGE = (0.85, 1.15)
@@ -497,8 +497,7 @@ def main(argv=None) -> int:
             print(f"#   ({feats} {metric}: {time.process_time() - t0:.1f} s CPU here)",
                   file=sys.stderr)
     if args.out:
-        with open(args.out, "a", encoding="utf-8") as fh:
-            fh.write("\n".join(rows) + "\n")
+        append_lines(args.out, rows)
     return 0
 
 

@@ -37,10 +37,9 @@ single_blas_thread()              # one BLAS thread, as the command line runs (b
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
-SHARED = Path(os.environ.get("MOCAPGEO_SHARED", ROOT.parent / "shared")) / "data"
-SUBJECT16 = SHARED / "cmu" / "subject16"
-LABELS = ROOT / "data" / "labels"
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # bench/, for _paths
+from _paths import LABELS, ROOT, SUBJECT16, append_lines
+
 #: time shifts (fractions of the take) at which a take is compared with itself
 SHIFTS = (1 / 16, 1 / 8, 1 / 4)
 #: weight of the root translation in skeleton heights, for the scaled variant
@@ -179,8 +178,7 @@ def main(argv=None) -> int:
             shape_lines.append(f"| {label} (shape) | {ari} | {pur:.3f} | {nn:.3f} | {fnn:.3f} |")
             print(shape_lines[-1], flush=True)
     if args.out:
-        with open(args.out, "a", encoding="utf-8") as fh:
-            fh.write("\n".join(lines + [""] + shape_lines) + "\n")
+        append_lines(args.out, lines + [""] + shape_lines)
     return 0
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import glob
 import os
+import sys
 
 from mocapgeo.threads import single_blas_thread
 
@@ -35,8 +36,9 @@ from mocapgeo.ops.labels import read_labels
 from mocapgeo.skeleton.features import joint_rotation_vectors
 from mocapgeo.skeleton.kinematics import point_names, world_positions
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-SUBJECT16 = os.path.join(ROOT, "..", "shared", "data", "cmu", "subject16")
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))   # bench/
+from _paths import LABELS, SUBJECT16
+
 SAMPLES = 100
 HEADING_WEIGHT = dataset.DEFAULT_HEADING_WEIGHT
 #: the point whose farthest reach forward starts every cycle
@@ -73,7 +75,7 @@ def main() -> None:
         for b in range(a + 1, n):
             dmat[a, b] = dmat[b, a] = float(sphere.distance(qs[a], qs[b]))
     for lab in ("subject16", "subject16_fine"):
-        with open(os.path.join(ROOT, "data", "labels", f"{lab}.tsv")) as fh:
+        with open(os.path.join(LABELS, f"{lab}.tsv")) as fh:
             truth = read_labels(fh.read())
         y = [truth[x] for x in names]
         k = len(set(y))

@@ -24,10 +24,9 @@ from mocapgeo.threads import single_blas_thread
 
 single_blas_thread()              # one BLAS thread, as the command line runs (before numpy)
 
-ROOT = Path(__file__).resolve().parents[2]
-SHARED = Path(os.environ.get("MOCAPGEO_SHARED", ROOT.parent / "shared")) / "data"
-SUBJECT16 = SHARED / "cmu" / "subject16"
-LABELS = ROOT / "data" / "labels"
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # bench/, for _paths
+from _paths import LABELS, ROOT, SUBJECT16, append_lines
+
 #: heading weights tried by default (0 = no heading column)
 WEIGHTS = (0.0, 2.0, 5.0, 10.0, 15.0, 20.0)
 
@@ -74,8 +73,7 @@ def main(argv=None) -> int:
                 print(f"  ({metric} {channels} w={w:g}: {secs:.1f} s)", file=sys.stderr)
                 sys.stdout.flush()
     if args.out:
-        with open(args.out, "a", encoding="utf-8") as fh:
-            fh.write("\n".join(rows) + "\n")
+        append_lines(args.out, rows)
     return 0
 
 

@@ -31,10 +31,9 @@ single_blas_thread()              # one BLAS thread, as the command line runs (b
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
-SHARED = Path(os.environ.get("MOCAPGEO_SHARED", ROOT.parent / "shared")) / "data"
-SUBJECT16 = SHARED / "cmu" / "subject16"
-LABELS = ROOT / "data" / "labels"
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # bench/, for _paths
+from _paths import LABELS, ROOT, SUBJECT16, append_lines
+
 #: route weights tried by default (0 = no route)
 WEIGHTS = (0.0, 0.1, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.6, 0.8)
 #: heading weights tried by default
@@ -136,8 +135,7 @@ def main(argv=None) -> int:
                            f"combined matrix differ by at most {err:.1e} (relative)")
     print("\n".join(summary))
     if args.out:
-        with open(args.out, "a", encoding="utf-8") as fh:
-            fh.write("\n".join(lines + [""] + summary) + "\n")
+        append_lines(args.out, lines + [""] + summary)
     return 0
 
 
