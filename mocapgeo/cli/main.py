@@ -8,6 +8,7 @@ one line ``path:line: what is wrong`` per bad input, no traceback unless ``--deb
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import sys
 
 from mocapgeo.threads import single_blas_thread
