@@ -2,7 +2,7 @@
 
 For walk/run pairs of CMU subject 16 (the issue's two and seven more) each take is cut to
 one gait cycle and made a loop (as ``blend --space shape`` does); then, at s = 0.25, 0.5,
-0.75, world-space foot skating and jerk, raw and dimensionless (``mocapgeo.ops.blendquality``),
+0.75, world-space foot skating and jerk, raw and dimensionless (``mocapgeo.blending.quality``),
 of:
 
 - geo      : the shape-space geodesic blend with the foot-fitted root (the default);
@@ -68,7 +68,7 @@ UNSEEN_PAIRS = [(w, r) for w in UNSEEN_WALKS for r in UNSEEN_RUNS]
 OFFSETS = tuple(k / 16 for k in range(16))
 #: measures of the start-offset study (s = 0.5)
 OFFSET_METRICS = ("foot_skating", "jerk", "jerk_dimless", "foot_jerk_dimless", "jerk_smooth")
-#: measures printed per pair (see mocapgeo.ops.blendquality); the skating at half and double
+#: measures printed per pair (see mocapgeo.blending.quality); the skating at half and double
 #: the contact height, and with the former single floor, checks that the contact detection
 #: does not decide the comparison
 METRICS = ("foot_skating", "skating_H/2", "skating_2H", "foot_skating_take_floor", "foot_slide",
@@ -98,7 +98,7 @@ def _path(name: str) -> Path:
 
 
 def _quality(motion) -> dict:
-    from mocapgeo.ops import blendquality as bq
+    from mocapgeo.blending import quality as bq
 
     q = bq.quality(motion)
     q["skating_H/2"] = bq.foot_skating(motion, contact_height=bq.POINT_CONTACT_HEIGHT / 2)
@@ -108,7 +108,7 @@ def _quality(motion) -> dict:
 
 def pair_table(a_name: str, b_name: str) -> dict:
     from mocapgeo import io
-    from mocapgeo.ops import blend as bl
+    from mocapgeo.blending import blend as bl
     a, b = io.load(str(_path(a_name))), io.load(str(_path(b_name)))
     ca, cb, _ = bl.prepare(a, b, "shape")
     inputs = {"A": _quality(ca.motion), "B": _quality(cb.motion)}
@@ -156,7 +156,7 @@ def offset_study(a_name: str, b_name: str, t: dict) -> dict:
 
     from mocapgeo import io
     from mocapgeo.manifold import curves
-    from mocapgeo.ops import blend as bl
+    from mocapgeo.blending import blend as bl
 
     a, b = io.load(str(_path(a_name))), io.load(str(_path(b_name)))
     ca, cb, _ = bl.prepare(a, b, "shape")
@@ -246,8 +246,8 @@ def _peak(motion) -> float:
     is."""
     from scipy.ndimage import gaussian_filter1d
 
-    from mocapgeo.ops import blendquality as bq
-    from mocapgeo.skeleton.kinematics import world_positions
+    from mocapgeo.blending import quality as bq
+    from mocapgeo.body.kinematics import world_positions
 
     grid = bq.common_grid(world_positions(motion, end_sites=False), motion.frame_time)
     sigma = bq.LOWPASS_S * bq.COMMON_RATE
@@ -273,10 +273,10 @@ def stage_table(a_name: str, b_name: str) -> None:
     from mocapgeo import io
     from mocapgeo.manifold import closed as cc
     from mocapgeo.manifold import curves, sphere
-    from mocapgeo.ops import blend as bl
-    from mocapgeo.ops import blendquality as bq
-    from mocapgeo.ops import rootblend
-    from mocapgeo.skeleton.kinematics import world_positions
+    from mocapgeo.blending import blend as bl
+    from mocapgeo.blending import quality as bq
+    from mocapgeo.blending import rootblend
+    from mocapgeo.body.kinematics import world_positions
 
     a, b = io.load(str(_path(a_name))), io.load(str(_path(b_name)))
     ca, cb, _ = bl.prepare(a, b, "shape")
@@ -358,7 +358,7 @@ def stage_table(a_name: str, b_name: str) -> None:
 def self_blend() -> None:
     """16_15's loop blended at s = 0.5 with the same take's loop ``SELF_SHIFT`` frames later."""
     from mocapgeo import io
-    from mocapgeo.ops import blend as bl
+    from mocapgeo.blending import blend as bl
 
     a = io.load(str(_path("16_15")))
     _, _, cut = bl.prepare(a, a, "shape", cycles=(1, 1))
@@ -377,7 +377,7 @@ def self_blend() -> None:
 
 def speed(quick: bool) -> None:
     from mocapgeo import io
-    from mocapgeo.ops import blend as bl
+    from mocapgeo.blending import blend as bl
 
     a = io.load(str(_path("16_16")))   # 510 frames
     b = io.load(str(_path("16_11")))   # 534 frames

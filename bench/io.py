@@ -144,7 +144,7 @@ def main(argv=None) -> int:
 
     from mocapgeo.io import load, read_text
     from mocapgeo.io.bvh import read_bvh, write_bvh
-    from mocapgeo.skeleton.convert import to_bvh
+    from mocapgeo.body.convert import to_bvh
 
     with tempfile.TemporaryDirectory() as tmp:
         path, body = big_bvh(tmp, args.frames)

@@ -37,8 +37,8 @@ from _paths import ROOT, SAMPLES, SHARED
 sys.path.insert(0, str(ROOT))
 
 from mocapgeo.io import load
-from mocapgeo.ops.loop import loopify
-from mocapgeo.ops.seam import angle_seam
+from mocapgeo.loop.loopify import loopify
+from mocapgeo.loop.seam import angle_seam
 
 #: the baseline's fade length (seconds)
 FADE_S = 1.0 / 3.0

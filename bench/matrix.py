@@ -31,7 +31,7 @@ BASELINE_PAIRS = {"open": 3, "closed": 1}
 
 
 def load(samples: int):
-    from mocapgeo.ops import dataset
+    from mocapgeo.library import dataset
 
     paths = sorted(glob.glob(os.path.join(SUBJECT16, "*.amc")))
     if not paths:
@@ -40,7 +40,7 @@ def load(samples: int):
 
 
 def matrix_time(cs, metric: str, jobs: int) -> tuple[float, np.ndarray]:
-    from mocapgeo.ops import distance as dist
+    from mocapgeo.library import distance as dist
 
     t0 = time.perf_counter()
     dm = dist.distance_matrix(cs, dist.DistanceOptions(metric, cs.options), jobs=jobs)
@@ -49,8 +49,8 @@ def matrix_time(cs, metric: str, jobs: int) -> tuple[float, np.ndarray]:
 
 def per_pair(metric: str, samples: list[int], n_pairs: int) -> list[tuple[int, float, float]]:
     """(M, wall s, CPU s per pair) on the first n_pairs pairs, in one process, after warm-up."""
-    from mocapgeo.ops import dataset
-    from mocapgeo.ops import distance as dist
+    from mocapgeo.library import dataset
+    from mocapgeo.library import distance as dist
 
     out = []
     for m in samples:

@@ -3,7 +3,7 @@
 Sets of CMU subject 16 (six walks, four runs, a walk and a run) are averaged in closed and
 shape space by:
 
-- before  : the session-2 mean (``mocapgeo/ops/mean.py`` at ``BASELINE_COMMIT``, read from
+- before  : the earlier mean (``mocapgeo/ops/mean.py`` at ``BASELINE_COMMIT``, read from
             git history): the geometry on the raw curves, in shape space the Karcher rounds on
             raw (unsmoothed) DP warps; foot-fitted root;
 - no-split: the current code with ``split=False`` (shape space: smoothed warps, raw curves);
@@ -13,7 +13,7 @@ shape space by:
 - linear  : the weighted average of the curves at the same aligned times and clock
             (``linear=True``), root not foot-fitted (the baseline, as ``blend --linear``).
 
-Measures (``mocapgeo.ops.blendquality``, world-space forward kinematics): foot skating
+Measures (``mocapgeo.blending.quality``, world-space forward kinematics): foot skating
 (units/s), raw and low-passed jerk (units/s^3), dimensionless jerk, motion speed; the inputs'
 own loops give min / mean / max.  Each mean's Karcher convergence (iterations, final gradient,
 cost first -> last) and its CPU time (time.process_time, one BLAS thread).  The two-motion set
@@ -73,9 +73,9 @@ def _timed(fn, *args, **kw):
 def run_set(motions, space: str, old) -> dict:
     """Every method's mean of ``motions`` in ``space``: {method: (motion, report, seconds)},
     plus the inputs' loops under 'inputs'."""
-    from mocapgeo.ops import blend as bl
-    from mocapgeo.ops import mean as mn
-    from mocapgeo.ops import rootblend
+    from mocapgeo.blending import blend as bl
+    from mocapgeo.blending import mean as mn
+    from mocapgeo.blending import rootblend
 
     out = {}
     res, dt = _timed(old.mean_motion, motions, space=space)
@@ -98,7 +98,7 @@ def run_set(motions, space: str, old) -> dict:
 
 def print_set(name: str, space: str, runs: dict) -> dict:
     """Print one set's table; return {method: {metric: value}} and the inputs' stats."""
-    from mocapgeo.ops import blendquality as bq
+    from mocapgeo.blending import quality as bq
 
     inputs = [bq.quality(mo) for mo in runs["inputs"]]
     rep = runs["after"][1]
@@ -132,8 +132,8 @@ def print_set(name: str, space: str, runs: dict) -> dict:
 def pair_blend(names) -> None:
     """The shape-space blend at s = 0.5 of the two-motion set, geodesic and linear."""
     from mocapgeo import io
-    from mocapgeo.ops import blend as bl
-    from mocapgeo.ops import blendquality as bq
+    from mocapgeo.blending import blend as bl
+    from mocapgeo.blending import quality as bq
 
     a, b = (io.load(str(_path(n))) for n in names)
     print(f"== blend {names[0]} -> {names[1]} at s = 0.5, shape space (compare the mean above)")

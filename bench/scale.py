@@ -49,7 +49,7 @@ COST_TOLERANCE = 0.10
 def database(n: int, seed: int):
     """A CurveSet of n warped copies of subject 16's takes (M = 100), keys from the curves."""
     from mocapgeo.manifold.curves import evaluate, sample_times
-    from mocapgeo.ops import dataset
+    from mocapgeo.library import dataset
 
     paths = sorted(glob.glob(os.path.join(SUBJECT16, "*.amc")))
     if not paths:
@@ -80,7 +80,7 @@ def pair_list(n: int, sample: int, seed: int) -> list[tuple[int, int]]:
 
 
 def timed(cs, pairs, opts, scheduler=None, jobs=1) -> tuple[float, np.ndarray]:
-    from mocapgeo.ops import distance as dist
+    from mocapgeo.library import distance as dist
 
     t0 = time.perf_counter()
     values = dist.compute_pairs(cs, pairs, opts, jobs=jobs, scheduler=scheduler)
@@ -96,8 +96,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=7)
     args = ap.parse_args(argv)
 
-    from mocapgeo.ops import dask_backend, dataset
-    from mocapgeo.ops import distance as dist
+    from mocapgeo.library import dask_backend
+    from mocapgeo.library import dataset
+    from mocapgeo.library import distance as dist
 
     t0 = time.perf_counter()
     cs = database(args.motions, args.seed)

@@ -66,8 +66,8 @@ def parse_args(argv):
 
 def matrices(paths, metrics, curve, jobs, cache, out):
     """{metric: DistanceMatrix}, computed through the pair cache; seconds per metric."""
-    from mocapgeo.ops import distance as dist
-    from mocapgeo.ops.matrix_io import write_matrix
+    from mocapgeo.library import distance as dist
+    from mocapgeo.io.matrix import write_matrix
 
     found, seconds = {}, {}
     given = {k: v for k, v in curve.items() if v is not None}
@@ -85,8 +85,8 @@ def matrices(paths, metrics, curve, jobs, cache, out):
 
 def evaluate(found, coarse, fine):
     """{(metric, method): {scores}}: coarse at 3 clusters, fine at as many as classes."""
-    from mocapgeo.ops.cluster import METHODS, cluster_matrix
-    from mocapgeo.ops.labels import match_labels
+    from mocapgeo.library.cluster import METHODS, cluster_matrix
+    from mocapgeo.io.labels import match_labels
 
     rows = {}
     for metric, dm in found.items():
@@ -139,8 +139,8 @@ def check(rows, method) -> list[str]:
 
 
 def figure(found, coarse, method, path):
-    from mocapgeo.ops.cluster import cluster_matrix
-    from mocapgeo.ops.labels import match_labels
+    from mocapgeo.library.cluster import cluster_matrix
+    from mocapgeo.io.labels import match_labels
     from mocapgeo.plot.cluster import save_comparison_figure
 
     panels = []
@@ -159,7 +159,7 @@ def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
     from mocapgeo.cli.cluster import DEFAULT_METHOD
     from mocapgeo.io import read_text
-    from mocapgeo.ops.labels import read_labels
+    from mocapgeo.io.labels import read_labels
 
     if not SUBJECT16.is_dir():
         print(f"subject16.py: {SUBJECT16} is missing (set MOCAPGEO_SHARED)", file=sys.stderr)

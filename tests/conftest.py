@@ -43,7 +43,7 @@ def sample(name: str):
 @functools.cache
 def sample_bvh(name: str):
     """:func:`sample` converted to BVH conventions (root YXZ), converted once."""
-    from mocapgeo.skeleton.convert import to_bvh
+    from mocapgeo.body.convert import to_bvh
 
     return to_bvh(sample(name))
 

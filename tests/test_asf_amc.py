@@ -13,7 +13,7 @@ from mocapgeo.errors import MocapError
 from mocapgeo.io import load, load_skeleton, read_text
 from mocapgeo.io.amc import DEFAULT_FRAME_TIME, read_amc, write_amc
 from mocapgeo.io.asf import read_asf, write_asf
-from mocapgeo.skeleton.kinematics import point_names, world_positions
+from mocapgeo.body.kinematics import point_names, world_positions
 
 SAMPLE_AMCS = ["16_01.amc", "16_15.amc", "16_35.amc"]
 SUBJECT16_AMCS = sorted(p.name for p in SUBJECT16.glob("*.amc")) if SUBJECT16.is_dir() else []
@@ -226,7 +226,7 @@ def test_bone_order_may_change_between_frames(skel, walk):
 def test_write_refuses_a_bvh_skeleton(walk):
     from dataclasses import replace
 
-    from mocapgeo.skeleton.model import Motion
+    from mocapgeo.body.model import Motion
 
     bvh_like = Motion(replace(walk.skeleton, source_format="bvh"), walk.frames, walk.frame_time)
     with pytest.raises(MocapError, match="ASF"):

@@ -12,12 +12,12 @@ from scipy.spatial.transform import Rotation
 from mocapgeo.errors import MocapError
 from mocapgeo.manifold import closed as cc
 from mocapgeo.manifold import curves, sphere
-from mocapgeo.ops import blend as bl
-from mocapgeo.ops import blendquality as quality
-from mocapgeo.ops import mean as mn
-from mocapgeo.ops import rootblend
-from mocapgeo.skeleton.kinematics import local_rotations, world_positions
-from mocapgeo.skeleton.model import Channel, Joint, Motion, Skeleton
+from mocapgeo.blending import blend as bl
+from mocapgeo.blending import quality
+from mocapgeo.blending import mean as mn
+from mocapgeo.blending import rootblend
+from mocapgeo.body.kinematics import local_rotations, world_positions
+from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
 
 
 def _load(name, folder=SAMPLES):
@@ -247,7 +247,7 @@ def test_synthetic_blend_keeps_root_consistent():
 # -- quality -------------------------------------------------------------------------------------
 
 def test_foot_points_are_the_feet(walk):
-    from mocapgeo.skeleton.kinematics import point_names
+    from mocapgeo.body.kinematics import point_names
 
     names = {point_names(walk.skeleton)[i] for i in quality.foot_points(walk.skeleton)}
     assert {"lfoot", "rfoot"} <= names

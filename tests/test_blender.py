@@ -17,7 +17,7 @@ from conftest import SAMPLES, SHARED
 from mocapgeo.io import load
 from mocapgeo.io.atomic import write_text
 from mocapgeo.io.bvh import read_bvh, write_bvh
-from mocapgeo.skeleton.kinematics import skeleton_height, world_transforms
+from mocapgeo.body.kinematics import skeleton_height, world_transforms
 
 BLENDER = shutil.which("blender")
 pytestmark = [pytest.mark.blender,

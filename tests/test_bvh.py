@@ -14,9 +14,9 @@ from mocapgeo.errors import MocapError
 from mocapgeo.io import load, read_text
 from mocapgeo.io.bvh import format_rows, read_bvh, write_bvh
 from mocapgeo.io.numbers import fmt, fmt_row
-from mocapgeo.skeleton.convert import to_bvh
-from mocapgeo.skeleton.kinematics import skeleton_height, world_positions
-from mocapgeo.skeleton.model import Channel, Joint, Motion, Skeleton
+from mocapgeo.body.convert import to_bvh
+from mocapgeo.body.kinematics import skeleton_height, world_positions
+from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
 
 BVH_DIR = SHARED / "bvh"
 #: every shared BVH: (path under bvh/, joints, frames, fps) as the data README describes them
@@ -93,7 +93,7 @@ def fk_points(motion, ends_of):
     """Joint positions plus the end sites that skeleton ``ends_of`` has (by joint name)."""
     rots_pos = world_positions(motion, end_sites=False)
     names = motion.skeleton.names
-    from mocapgeo.skeleton.kinematics import world_transforms
+    from mocapgeo.body.kinematics import world_transforms
 
     rots, pos = world_transforms(motion)
     ends = []

@@ -128,7 +128,7 @@ def test_mean_linear_baseline_matches_the_library(tmp_path):
     """--linear writes ops.mean's linear baseline (no foot fit), which moves less than the
     geodesic mean; the report says which method made it."""
     from mocapgeo import io
-    from mocapgeo.ops.mean import mean_motion
+    from mocapgeo.blending.mean import mean_motion
 
     out, rep = tmp_path / "lin.bvh", tmp_path / "lin.json"
     r = mg("mean", WALK, RUN, "--space", "shape", "--linear", "-o", out, "--report", rep)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import ROOT, SAMPLES, SHARED, SUBJECT16, needs_shared
 
-from mocapgeo.ops.matrix_io import DistanceMatrix, dumps_matrix
+from mocapgeo.io.matrix import DistanceMatrix, dumps_matrix
 
 LABELS = ROOT / "data" / "labels"
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import ROOT, SAMPLES, SUBJECT16, needs_shared
 
-from mocapgeo.ops import matrix_io
+from mocapgeo.io import matrix as matrix_io
 
 SAMPLE_FILES = [str(SAMPLES / f) for f in ("16_01.amc", "16_15.amc", "16_35.amc")]
 
@@ -107,7 +107,7 @@ def test_matrix_from_stdin_reads_back():
     r = run("distance", *SAMPLE_FILES, "--metric", "l2", "-M", "30", "--format", "json")
     dm = matrix_io.read_matrix(r.stdout)
     assert dm.metric == "l2" and dm.matrix.shape == (3, 3)
-    code = ("import sys; from mocapgeo.ops.matrix_io import read_matrix; "
+    code = ("import sys; from mocapgeo.io.matrix import read_matrix; "
             "print(read_matrix('-').names)")
     p = subprocess.run([sys.executable, "-c", code], input=r.stdout, capture_output=True,
                        check=False, text=True, cwd=ROOT)

@@ -12,7 +12,7 @@ import pytest
 from conftest import SAMPLES, SHARED, needs_shared
 
 from mocapgeo.io import load
-from mocapgeo.skeleton.kinematics import skeleton_height, world_positions
+from mocapgeo.body.kinematics import skeleton_height, world_positions
 
 CMD = [sys.executable, "-m", "mocapgeo"]
 SAMPLE_AMCS = [str(SAMPLES / n) for n in ("16_01.amc", "16_15.amc", "16_35.amc")]

@@ -14,8 +14,8 @@ import pytest
 from conftest import ROOT, SAMPLES, SHARED, needs_shared
 
 from mocapgeo.io import load
-from mocapgeo.ops import seam
-from mocapgeo.skeleton.kinematics import world_positions
+from mocapgeo.loop import seam
+from mocapgeo.body.kinematics import world_positions
 
 MOCAPGEO = [sys.executable, "-m", "mocapgeo"]
 BLENDER_FK = ROOT / "tests" / "blender_fk.py"

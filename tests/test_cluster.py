@@ -12,8 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mocapgeo.errors import MocapError
-from mocapgeo.ops import cluster as cl
-from mocapgeo.ops.labels import (
+from mocapgeo.library import cluster as cl
+from mocapgeo.io.labels import (
     GENERATED,
     describe,
     match_labels,

@@ -12,14 +12,14 @@ from scipy.spatial.transform import Rotation
 
 from mocapgeo.io import load, load_skeleton
 from mocapgeo.io.bvh import read_bvh, write_bvh
-from mocapgeo.skeleton.convert import (
+from mocapgeo.body.convert import (
     complete_order,
     euler_angles,
     is_normalised,
     rotation_order,
     to_bvh,
 )
-from mocapgeo.skeleton.kinematics import (
+from mocapgeo.body.kinematics import (
     local_rotations,
     point_names,
     skeleton_height,

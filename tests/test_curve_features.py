@@ -12,10 +12,10 @@ from conftest import ROOT, SAMPLES, sample
 
 from mocapgeo.errors import MocapError
 from mocapgeo.manifold.curves import resample
-from mocapgeo.ops import dataset
-from mocapgeo.ops import distance as dist
-from mocapgeo.ops.dataset import CurveOptions
-from mocapgeo.skeleton.features import joint_rotation_vectors
+from mocapgeo.library import dataset
+from mocapgeo.library import distance as dist
+from mocapgeo.library.dataset import CurveOptions
+from mocapgeo.body.features import joint_rotation_vectors
 
 SAMPLE_TAKES = ("16_01", "16_15", "16_35")
 SAMPLE_FILES = [str(SAMPLES / f"{t}.amc") for t in SAMPLE_TAKES]

@@ -12,7 +12,7 @@ from mocapgeo.errors import MocapError
 from mocapgeo.io import load, read_text
 from mocapgeo.io.amc import read_amc
 from mocapgeo.io.asf import read_asf
-from mocapgeo.skeleton.kinematics import world_positions
+from mocapgeo.body.kinematics import world_positions
 
 ASF_TEXT = read_text(str(SAMPLES / "16.asf"))
 AMC_LINES = read_text(str(SAMPLES / "16_15.amc")).split("\n")

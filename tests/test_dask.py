@@ -14,9 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mocapgeo.errors import MocapError
-from mocapgeo.ops import dask_backend as db
-from mocapgeo.ops import dataset
-from mocapgeo.ops import distance as dist
+from mocapgeo.library import dask_backend as db
+from mocapgeo.library import dataset
+from mocapgeo.library import distance as dist
 
 distributed = pytest.importorskip(
     "distributed", reason="dask.distributed is not installed (pip install 'mocapgeo[distributed]')")

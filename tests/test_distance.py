@@ -11,10 +11,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mocapgeo.errors import MocapError
-from mocapgeo.ops import dataset, matrix_io
-from mocapgeo.ops import distance as dist
-from mocapgeo.ops.cache import PairCache
-from mocapgeo.ops.dataset import CurveOptions, CurveSet
+from mocapgeo.library import dataset
+from mocapgeo.io import matrix as matrix_io
+from mocapgeo.library import distance as dist
+from mocapgeo.io.pair_cache import PairCache
+from mocapgeo.library.dataset import CurveOptions, CurveSet
 
 M = 40
 

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mocapgeo.ops.evaluate import (
+from mocapgeo.library.evaluate import (
     adjusted_rand_index,
     contingency,
     nearest_neighbours,

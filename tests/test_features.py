@@ -1,4 +1,4 @@
-"""Convention-free joint features (mocapgeo.skeleton.features): rotation vectors of the local
+"""Convention-free joint features (mocapgeo.body.features): rotation vectors of the local
 rotations, invariant to the ASF axis C, continuous in time, equal to Euler angles about one axis."""
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from mocapgeo.io import load
-from mocapgeo.skeleton import features as ft
-from mocapgeo.skeleton.kinematics import local_rotations
-from mocapgeo.skeleton.model import Channel, Joint, Motion, Skeleton
+from mocapgeo.body import features as ft
+from mocapgeo.body.kinematics import local_rotations
+from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
 
 #: frames of the sample take used by the property tests (keeps them quick)
 FRAMES = 120

@@ -11,10 +11,10 @@ from hypothesis import strategies as st
 from mocapgeo.errors import MocapError
 from mocapgeo.io import load
 from mocapgeo.manifold.curves import resample
-from mocapgeo.ops import dataset
-from mocapgeo.ops import distance as dist
-from mocapgeo.ops.dataset import CurveOptions
-from mocapgeo.skeleton.convert import to_bvh
+from mocapgeo.library import dataset
+from mocapgeo.library import distance as dist
+from mocapgeo.library.dataset import CurveOptions
+from mocapgeo.body.convert import to_bvh
 
 #: agreement asked of two headings computed from the same world rotations
 TOL = 1e-9
@@ -110,7 +110,7 @@ def test_cli_default_agrees_with_the_library():
 def test_subject16_turns_show_in_the_heading():
     """Takes labelled as 90-degree turns turn by about 90 degrees; straight walks hardly turn."""
     from mocapgeo.io import read_text
-    from mocapgeo.ops.labels import read_labels
+    from mocapgeo.io.labels import read_labels
 
     fine = read_labels(read_text(str(ROOT / "data" / "labels" / "subject16_fine.tsv")))
     turned = {}

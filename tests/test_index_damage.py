@@ -14,8 +14,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mocapgeo.errors import MocapError
-from mocapgeo.ops import dataset
-from mocapgeo.ops import distance as dist
+from mocapgeo.library import dataset
+from mocapgeo.library import distance as dist
 
 
 @pytest.fixture(scope="module")

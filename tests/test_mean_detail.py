@@ -12,10 +12,10 @@ from hypothesis import strategies as st
 from mocapgeo.manifold import closed as cc
 from mocapgeo.manifold import curves, geodesic, sphere
 from mocapgeo.manifold import mean as km
-from mocapgeo.ops import blend as bl
-from mocapgeo.ops import blendquality as bq
-from mocapgeo.ops import mean as mn
-from mocapgeo.skeleton.kinematics import world_positions
+from mocapgeo.blending import blend as bl
+from mocapgeo.blending import quality as bq
+from mocapgeo.blending import mean as mn
+from mocapgeo.body.kinematics import world_positions
 
 #: frames of the windows of the sample walk used as a synthetic set
 WINDOW = 90

@@ -43,15 +43,15 @@ KEYS = ("jerk_dimless", "foot_jerk_dimless", "foot_skating")
 
 def _clips():
     from mocapgeo import io
-    from mocapgeo.ops import blend as bl
+    from mocapgeo.blending import blend as bl
 
     return {p: bl.prepare(io.load(str(bench._path(p[0]))), io.load(str(bench._path(p[1]))),
                           "shape")[:2] for p in bench.PAIRS}
 
 
 def _measures(ca, cb, **kw) -> list[dict]:
-    from mocapgeo.ops import blend as bl
-    from mocapgeo.ops import blendquality as bq
+    from mocapgeo.blending import blend as bl
+    from mocapgeo.blending import quality as bq
 
     res = bl.blend_clips(ca, cb, bench.S_VALUES, space="shape", **kw)
     return [bq.quality(m) for m in res.motions]
@@ -60,8 +60,8 @@ def _measures(ca, cb, **kw) -> list[dict]:
 def _clock_factors(ca, cb) -> tuple[float, float, list[float]]:
     """(min phi', max phi', [DJ and smooth jerk of A and B at the s = 0.5 clock / own pace])."""
     from mocapgeo.manifold import curves
-    from mocapgeo.ops import blend as bl
-    from mocapgeo.ops import blendquality as bq
+    from mocapgeo.blending import blend as bl
+    from mocapgeo.blending import quality as bq
 
     g = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5])
     ft, sk = ca.motion.frame_time, ca.motion.skeleton
@@ -80,7 +80,7 @@ def _clock_factors(ca, cb) -> tuple[float, float, list[float]]:
 
 
 def main() -> int:
-    from mocapgeo.ops import blend as bl
+    from mocapgeo.blending import blend as bl
 
     clips = _clips()
     linear = {p: _measures(ca, cb, linear=True, fit_feet=False) for p, (ca, cb) in clips.items()}

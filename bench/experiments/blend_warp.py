@@ -1,19 +1,19 @@
 """Experiment (issue 5, stage b): does a band-limited alignment warp make blends less jerky?
 
 Result (9 walk/run pairs of subject 16, shape space, s = 0.25/0.5/0.75, measured before the
-movement/detail split of ``mocapgeo.ops.blend``; printed by
+movement/detail split of ``mocapgeo.blending.blend``; printed by
 ``main``): marginal and mixed.  With K = 2 harmonics the low-passed foot jerk falls to
 1.19x the worse input at most (1.31x with the smoothed DP warp) and 8/9 pairs keep the
 low-passed jerk within 1.1x the worse input (7/9), but 16_24/16_37 gets worse, the aligned
 distance rises by 0.03-0.09 rad and the geodesic stays 1.2-1.7x the linear blend's low-passed
-jerk on every pair.  So ``mocapgeo.ops.blend`` keeps the smoothed DP warp.
+jerk on every pair.  So ``mocapgeo.blending.blend`` keeps the smoothed DP warp.
 
 The warp tried: the best circle warp whose log-speed has only a few harmonics.
 
 The DP / refined warp of :func:`mocapgeo.manifold.reparam.align` matches two gait cycles as
 closely as the SRV metric allows, and does so by changing B's playback speed many times per
 cycle (phi' from ~0 to ~9 on CMU walk/run pairs).  A blend plays B along that warp (its
-registration clock, :meth:`mocapgeo.ops.blend.Geometry.blend_time_inverse`), so every such
+registration clock, :meth:`mocapgeo.blending.blend.Geometry.blend_time_inverse`), so every such
 speed change reaches the output as jerk.  Here the warp is restricted to
 
     gamma(t) = shift + phi(t),  phi'(t) = exp(h(t)) / mean(exp h),
@@ -107,8 +107,8 @@ def main(argv: list[str]) -> int:
     import blend as bench  # bench/blend.py
 
     from mocapgeo import io
-    from mocapgeo.ops import blend as bl
-    from mocapgeo.ops.blendquality import quality
+    from mocapgeo.blending import blend as bl
+    from mocapgeo.blending.quality import quality
 
     keys = ("foot_skating", "jerk_smooth", "foot_jerk_smooth", "jerk_dimless")
     original = bl.smooth_warp

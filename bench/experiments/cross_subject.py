@@ -17,7 +17,7 @@ between CMU subjects' files is changed, the world motion is kept (:func:`synthet
   turn), since their channels could not express a rotation about another axis;
 * motion: each 3-dof joint's new Euler angles come from L' = A_parent L A_j^-1 (A: the rest
   turns; L = C E C^-1 the old local rotation) as C'^-1 L' C' decomposed in the bone's own
-  order (:func:`mocapgeo.skeleton.features.euler_angles`, nearest to the old angles); the
+  order (:func:`mocapgeo.body.features.euler_angles`, nearest to the old angles); the
   whole take is turned about the vertical by a random angle and moved on the floor; unless
   ``--plain``, the clip is cut at both ends (up to ``CROP``), played with a smooth tempo change
   (``WARP``), and every second subject is resampled to 60 fps;
@@ -29,7 +29,7 @@ The files are written with our ASF/AMC writers (``subjA.asf``, ``subjA_15.amc``,
 links to subject 16's walks and runs, and measured with the real command line
 (feature set 'euler', today's default): ``mocapgeo distance FILES -o m.csv`` and ``mocapgeo
 cluster m.csv -k 2 --labels walk_run.tsv``.  Feature set 'rotvec' builds the curves of the
-same files from :func:`mocapgeo.skeleton.features.joint_rotation_vectors` (+ the default
+same files from :func:`mocapgeo.body.features.joint_rotation_vectors` (+ the default
 heading column) and runs the same library calls (``ops.distance.distance_matrix`` on a
 CurveSet, ``ops.cluster.cluster_matrix``).  Printed per (features, metric), average linkage:
 ARI / purity / 1-NN on walk vs run; "subject 1-NN", how often a synthetic take's nearest other
@@ -180,8 +180,8 @@ def reexpress(motion, skeleton, rest: dict, turn, shift: np.ndarray, step: int =
     Rotation about the vertical) and moved by ``shift`` (3,), keeping every ``step``-th
     frame: L'_j = A_parent L_j A_j^-1 = C'_j E'_j C'_j^-1 for 3-dof joints
     (E' nearest to the old angles), the channels of the others kept (there A_j = A_parent)."""
-    from mocapgeo.skeleton.features import euler_angles
-    from mocapgeo.skeleton.kinematics import local_rotations
+    from mocapgeo.body.features import euler_angles
+    from mocapgeo.body.kinematics import local_rotations
 
     sk = motion.skeleton
     deg = sk.angle_unit == "deg"
@@ -214,7 +214,7 @@ def fk_errors(original, synthetic, rest: dict, turn, shift, step: int, scale: fl
     largest world position error of the same frames on the original's bone lengths (joints
     relative to the root; the root against turn(scale p) + shift); and the
     largest frame-to-frame step of any rotation channel before and after (radians)."""
-    from mocapgeo.skeleton.kinematics import world_positions, world_transforms
+    from mocapgeo.body.kinematics import world_positions, world_transforms
 
     r0, _ = world_transforms(original)
     r1, _ = world_transforms(synthetic)
@@ -247,7 +247,7 @@ def make_subject(name: str, seed: int, takes: list[str], folder: Path, half_rate
     from mocapgeo.io.amc import write_amc
     from mocapgeo.io.asf import write_asf
     from mocapgeo.io.atomic import write_text
-    from mocapgeo.skeleton.kinematics import skeleton_height
+    from mocapgeo.body.kinematics import skeleton_height
 
     rng = np.random.default_rng(seed)
     base = load_skeleton(str(SUBJECT16 / "16.asf"))
@@ -285,7 +285,7 @@ def take_of(name: str) -> str:
 def same_subject_rate(names, D) -> float:
     """Fraction of the synthetic subjects' takes whose nearest other motion is of the same
     subject (~1: the metric groups by subject; an invariant one finds the original first)."""
-    from mocapgeo.ops.evaluate import nearest_neighbours
+    from mocapgeo.library.evaluate import nearest_neighbours
 
     nn = nearest_neighbours(D)
     rows = [i for i, n in enumerate(names) if subject_of(n) != "16"]
@@ -294,7 +294,7 @@ def same_subject_rate(names, D) -> float:
 
 def summary(names, D, labels: dict[str, str], method: str = "average") -> dict:
     """Walk/run scores at k = 2, the subject 1-NN rate, and the self-copy distance ratio."""
-    from mocapgeo.ops.cluster import cluster_matrix
+    from mocapgeo.library.cluster import cluster_matrix
     names = list(names)
     truth = [labels[take_of(n)] for n in names]
     s = dict(cluster_matrix(D, names, method, k=len(CLASSES), labels=truth).scores)
@@ -316,7 +316,7 @@ def summary(names, D, labels: dict[str, str], method: str = "average") -> dict:
 
 def cli_matrix(files: list[str], metric: str, samples: int, jobs: int, work: Path):
     """The real command line: ``mocapgeo distance`` to a CSV, read back (names, matrix)."""
-    from mocapgeo.ops.matrix_io import read_matrix
+    from mocapgeo.io.matrix import read_matrix
 
     out = work / f"euler-{metric}.csv"
     subprocess.run([str(MOCAPGEO), "distance", "-q", *files, "--metric", metric,
@@ -337,8 +337,8 @@ def rotvec_curve(motion, options):
     """(M+1, n) the curve ``ops.dataset.motion_curve`` makes, its joint Euler channels replaced
     by the joints' rotation vectors (the heading, route ... columns it appends are kept)."""
     from mocapgeo.manifold.curves import resample
-    from mocapgeo.ops.dataset import channel_columns, motion_curve
-    from mocapgeo.skeleton.features import joint_rotation_vectors
+    from mocapgeo.library.dataset import channel_columns, motion_curve
+    from mocapgeo.body.features import joint_rotation_vectors
 
     if options.channels != "joints":
         raise ValueError("rotation-vector curves replace the joint channels only")
@@ -351,8 +351,8 @@ def rotvec_matrix(files: list[str], metric: str, samples: int, jobs: int):
     """The matrix of the same files (default options of ``metric``) with rotation-vector
     curves (:func:`rotvec_curve`), through ``ops.distance.distance_matrix`` on a CurveSet."""
     from mocapgeo.io import load, load_skeleton
-    from mocapgeo.ops import distance as dist
-    from mocapgeo.ops.dataset import CurveSet
+    from mocapgeo.library import distance as dist
+    from mocapgeo.library.dataset import CurveSet
 
     opts = dist.options(metric, samples)
     curves, names, keys = [], [], []
@@ -376,9 +376,9 @@ def subject16_table(metrics: list[str], samples: int, jobs: int, cache: str | No
     vectors (:func:`rotvec_matrix`).  Does the convention-free feature keep subject 16's
     results?"""
     from mocapgeo.io import read_text
-    from mocapgeo.ops import distance as dist
-    from mocapgeo.ops.cluster import METHODS, cluster_matrix
-    from mocapgeo.ops.labels import match_labels, read_labels
+    from mocapgeo.library import distance as dist
+    from mocapgeo.library.cluster import METHODS, cluster_matrix
+    from mocapgeo.io.labels import match_labels, read_labels
 
     paths = sorted(str(x) for x in SUBJECT16.glob("16_*.amc"))
     rows = []
@@ -441,7 +441,7 @@ def main(argv=None) -> int:
                 fh.write("\n".join(rows) + "\n")
         return 0
     from mocapgeo.io import read_text
-    from mocapgeo.ops.labels import read_labels, write_labels
+    from mocapgeo.io.labels import read_labels, write_labels
 
     labels = {k.split("_")[1]: v for k, v in read_labels(read_text(str(LABELS))).items()
               if v in CLASSES}

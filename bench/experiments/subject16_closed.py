@@ -52,8 +52,8 @@ def translation_set(paths, samples: int, scale: str):
     times TRANSLATION_WEIGHT; returns (CurveSet, column groups {name: slice})."""
     from mocapgeo.io import load, load_skeleton
     from mocapgeo.manifold.curves import resample
-    from mocapgeo.ops import dataset
-    from mocapgeo.skeleton.kinematics import skeleton_height
+    from mocapgeo.library import dataset
+    from mocapgeo.body.kinematics import skeleton_height
 
     sk = load_skeleton(str(SUBJECT16 / "16.asf"))
     height = skeleton_height(sk)
@@ -114,8 +114,8 @@ def removed(q, before, groups) -> dict[str, float]:
 
 def scores(dm, coarse, fine):
     from mocapgeo.cli.cluster import DEFAULT_METHOD
-    from mocapgeo.ops.cluster import METHODS, cluster_matrix
-    from mocapgeo.ops.evaluate import nn1_accuracy
+    from mocapgeo.library.cluster import METHODS, cluster_matrix
+    from mocapgeo.library.evaluate import nn1_accuracy
 
     sc = {m: cluster_matrix(dm.matrix, dm.names, m, k=3, labels=coarse).scores for m in METHODS}
     return (" / ".join(f"{sc[m]['ari']:.3f}" for m in METHODS),
@@ -131,9 +131,9 @@ def main(argv=None) -> int:
     p.add_argument("--out", default=None, help="append the markdown to this file")
     args = p.parse_args(argv)
     from mocapgeo.io import read_text
-    from mocapgeo.ops import dataset
-    from mocapgeo.ops import distance as dist
-    from mocapgeo.ops.labels import match_labels, read_labels
+    from mocapgeo.library import dataset
+    from mocapgeo.library import distance as dist
+    from mocapgeo.io.labels import match_labels, read_labels
 
     paths = sorted(str(x) for x in SUBJECT16.glob("*.amc"))
     names = [Path(x).stem for x in paths]

@@ -29,12 +29,13 @@ from mocapgeo import io
 from mocapgeo.errors import MocapError
 from mocapgeo.manifold import closed as cc
 from mocapgeo.manifold import curves, sphere
-from mocapgeo.ops import cluster as cl
-from mocapgeo.ops import dataset, window
-from mocapgeo.ops import evaluate as ev
-from mocapgeo.ops.labels import read_labels
-from mocapgeo.skeleton.features import joint_rotation_vectors
-from mocapgeo.skeleton.kinematics import point_names, world_positions
+from mocapgeo.library import cluster as cl
+from mocapgeo.library import dataset
+from mocapgeo.loop import window
+from mocapgeo.library import evaluate as ev
+from mocapgeo.io.labels import read_labels
+from mocapgeo.body.features import joint_rotation_vectors
+from mocapgeo.body.kinematics import point_names, world_positions
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))   # bench/
 from _paths import LABELS, SUBJECT16

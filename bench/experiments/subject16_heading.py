@@ -41,9 +41,9 @@ def main(argv=None) -> int:
     p.add_argument("--out", default=None, help="append the markdown rows to this file")
     args = p.parse_args(argv)
     from mocapgeo.io import read_text
-    from mocapgeo.ops import distance as dist
-    from mocapgeo.ops.cluster import METHODS, cluster_matrix
-    from mocapgeo.ops.labels import match_labels, read_labels
+    from mocapgeo.library import distance as dist
+    from mocapgeo.library.cluster import METHODS, cluster_matrix
+    from mocapgeo.io.labels import match_labels, read_labels
 
     paths = sorted(str(x) for x in SUBJECT16.glob("*.amc"))
     header = ("| metric | channels | heading weight | linkage | ARI | purity | 1-NN | fine 1-NN |"

@@ -5,7 +5,7 @@
 
 The fine labels (straight / veer / 90-degree turn / stop) differ by the root's path on the
 ground.  The distances compare it beside the angle curves: d = sqrt(d_curves^2 + (w d_route)^2)
-(``mocapgeo distance --route-weight w``, :func:`mocapgeo.ops.dataset.route`).  For each heading
+(``mocapgeo distance --route-weight w``, :func:`mocapgeo.library.dataset.route`).  For each heading
 weight H the curves' matrix (route off) is computed once through ``distance_matrix`` (pairs kept
 in --cache, shared with ``bench/subject16.py``), the route matrix once, and every w combines the
 two exactly as ``pair_block`` does (``--verify`` recomputes the default w through the library and
@@ -42,7 +42,7 @@ HEADINGS = (0.0, 5.0)
 
 def route_matrix(cs) -> np.ndarray:
     """(N, N) route distances of a CurveSet whose curves end with the route columns."""
-    from mocapgeo.ops import dataset
+    from mocapgeo.library import dataset
 
     routes = dataset.prepare(cs.curves, "l2", route_weight=1.0).route
     n = len(routes)
@@ -54,7 +54,7 @@ def route_matrix(cs) -> np.ndarray:
 
 
 def fine_nn_within(d, names, coarse, fine, gait) -> float:
-    from mocapgeo.ops.evaluate import nn1_accuracy
+    from mocapgeo.library.evaluate import nn1_accuracy
 
     idx = [i for i, n in enumerate(names) if coarse[i] == gait]
     return nn1_accuracy(d[np.ix_(idx, idx)], [fine[i] for i in idx])
@@ -83,10 +83,10 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     from mocapgeo.cli.cluster import DEFAULT_METHOD
     from mocapgeo.io import read_text
-    from mocapgeo.ops import dataset
-    from mocapgeo.ops import distance as dist
-    from mocapgeo.ops.cluster import METHODS, cluster_matrix
-    from mocapgeo.ops.labels import match_labels, read_labels
+    from mocapgeo.library import dataset
+    from mocapgeo.library import distance as dist
+    from mocapgeo.library.cluster import METHODS, cluster_matrix
+    from mocapgeo.io.labels import match_labels, read_labels
 
     paths = sorted(str(x) for x in SUBJECT16.glob("*.amc"))
     cs = dataset.load_set(paths, dataset.CurveOptions(route_weight=1.0))

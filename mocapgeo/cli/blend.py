@@ -51,7 +51,7 @@ def _space(space: str, a, b, rep) -> str:
     else open."""
     if space != "auto":
         return space
-    from mocapgeo.ops.blend import is_cyclic
+    from mocapgeo.blending.blend import is_cyclic
 
     chosen = "shape" if is_cyclic(a) and is_cyclic(b) else "open"
     rep.detail(f"space: {chosen} ({'both inputs are cyclic' if chosen == 'shape' else 'not both inputs are cyclic'})")
@@ -196,7 +196,7 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
     cycles = _cycles(cycles_text)
     dsts = output_paths(a_path, b_path, s_list, output, fmt)
     from mocapgeo.io import format_of, save
-    from mocapgeo.ops.blend import blend as run_blend
+    from mocapgeo.blending.blend import blend as run_blend
 
     fmts = [format_of(d, fmt) if d != "-" or fmt else "bvh" for d in dsts]
     a = _load(a_path, asf)
@@ -281,8 +281,8 @@ def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, li
     if weights and len(weights) != len(paths):
         raise click.UsageError(f"{len(weights)} weights for {len(paths)} inputs")
     from mocapgeo.io import format_of, save
-    from mocapgeo.ops.blend import is_cyclic
-    from mocapgeo.ops.mean import mean_motion
+    from mocapgeo.blending.blend import is_cyclic
+    from mocapgeo.blending.mean import mean_motion
 
     f = format_of(output, fmt) if output != "-" or fmt else "bvh"
     motions = [_load(p, asf) for p in paths]

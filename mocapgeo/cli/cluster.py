@@ -56,7 +56,7 @@ def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tr
     from mocapgeo import __version__
     from mocapgeo.errors import MocapError
     from mocapgeo.io.atomic import write_text
-    from mocapgeo.ops import cluster as cl
+    from mocapgeo.library import cluster as cl
 
     rep = reporter(quiet, verbose)
     if k is not None and threshold is not None:
@@ -73,7 +73,7 @@ def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tr
     labels = None
     if labels_path:
         from mocapgeo.io import read_text
-        from mocapgeo.ops.labels import match_labels, read_labels
+        from mocapgeo.io.labels import match_labels, read_labels
 
         labels = match_labels(dm.names, read_labels(read_text(labels_path), labels_path),
                               labels_path)
@@ -122,7 +122,7 @@ def _read_inputs(ctx, inputs, distance_args, rep):
     from click.core import ParameterSource
 
     from mocapgeo.errors import MocapError
-    from mocapgeo.ops.matrix_io import read_matrix
+    from mocapgeo.io.matrix import read_matrix
 
     matrices = [p for p in inputs if _is_matrix(p)]
     if matrices:
@@ -149,7 +149,7 @@ def _read_inputs(ctx, inputs, distance_args, rep):
 def _motions_matrix(paths, a, rep):
     """The distance matrix of motion files, computed as ``mocapgeo distance`` does."""
     from mocapgeo.cli.common import Progress, n_jobs
-    from mocapgeo.ops import distance as dist
+    from mocapgeo.library import distance as dist
 
     opts = dist.options(a["metric"], a["samples"], a["channels"], a["root_weight"],
                         a["heading_weight"], a["route_weight"], a["features"])

@@ -15,7 +15,7 @@ from mocapgeo.cli.common import (
 )
 
 METRIC_CHOICES = ("l2", "open", "closed", "shape")
-#: default --heading-weight and --route-weight of the SRV metrics (mocapgeo.ops.dataset's
+#: default --heading-weight and --route-weight of the SRV metrics (mocapgeo.library.dataset's
 #: DEFAULT_HEADING_WEIGHT and DEFAULT_ROUTE_WEIGHT; repeated here so that --help imports no
 #: numpy; a test checks they agree)
 HEADING_DEFAULT = 5.0
@@ -67,7 +67,7 @@ def _scheduler_address(ctx, param, value):
     if value is None:
         return None
     from mocapgeo.errors import MocapError
-    from mocapgeo.ops.dask_backend import check_address
+    from mocapgeo.library.dask_backend import check_address
 
     try:
         return check_address(value)
@@ -104,8 +104,8 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
 
     from mocapgeo import __version__
     from mocapgeo.cli.common import expand_inputs, n_jobs
-    from mocapgeo.ops import distance as dist
-    from mocapgeo.ops import matrix_io
+    from mocapgeo.library import distance as dist
+    from mocapgeo.io import matrix as matrix_io
 
     if not query and click.get_current_context().get_parameter_source("k").name != "DEFAULT":
         raise click.UsageError("-k counts the neighbours of --query FILE; without --query the "
@@ -162,7 +162,7 @@ def index(inputs, samples, channels, root_weight, heading_weight, route_weight, 
 
     from mocapgeo.cli.common import expand_inputs
     from mocapgeo.errors import MocapError
-    from mocapgeo.ops import dataset
+    from mocapgeo.library import dataset
 
     rep = reporter(quiet, verbose)
     if not output.lower().endswith(".npz"):

@@ -73,7 +73,7 @@ def _load(src: str, asf: str | None):
 def process(src: str, opts: dict) -> dict:
     """Loop one input, write its outputs; returns the report (raises MocapError)."""
     from mocapgeo.io import format_of, save
-    from mocapgeo.ops.loop import loopify
+    from mocapgeo.loop.loopify import loopify
 
     motion = _load(src, opts["asf"])
     dst = opts["dst"]

@@ -90,7 +90,7 @@ def load(path: str, asf=None):
             raise MocapError("standard input is not BVH; for AMC on stdin give the skeleton"
                              " with --asf", "<stdin>", 1)
         from mocapgeo.io.amc import read_amc
-        from mocapgeo.skeleton.model import Skeleton
+        from mocapgeo.body.model import Skeleton
 
         skel = asf if isinstance(asf, Skeleton) else load_skeleton(asf)
         return read_amc(text, skel, "<stdin>")
@@ -101,7 +101,7 @@ def load(path: str, asf=None):
         return read_bvh(read_text(path), path)
     if ext == ".amc":
         from mocapgeo.io.amc import read_amc
-        from mocapgeo.skeleton.model import Skeleton
+        from mocapgeo.body.model import Skeleton
 
         skel = asf if isinstance(asf, Skeleton) else load_skeleton(asf or find_asf(path))
         return read_amc(read_text(path), skel, path)

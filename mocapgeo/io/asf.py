@@ -1,6 +1,6 @@
 """Strict Acclaim skeleton (ASF) reader and writer, mapped onto the shared :class:`Skeleton`.
 
-Mapping (see ``mocapgeo/skeleton/model.py``):
+Mapping (see ``mocapgeo/body/model.py``):
 
 * joint 0 is ``root``: offset = ``:root position``, channels in ``order`` (TX TY TZ RX RY RZ),
   euler = the RX/RY/RZ order in lower case (extrinsic), axis C = ``orientation`` rotated in the
@@ -28,7 +28,7 @@ from scipy.spatial.transform import Rotation
 
 from mocapgeo.errors import MocapError
 from mocapgeo.io.numbers import fmt
-from mocapgeo.skeleton.model import Channel, Joint, Skeleton
+from mocapgeo.body.model import Channel, Joint, Skeleton
 
 #: sections an ASF may hold, each at most once
 SECTIONS = (":version", ":name", ":units", ":documentation", ":root", ":bonedata",

@@ -1,13 +1,13 @@
 """BVH (Biovision hierarchy): a strict reader and a writer every BVH consumer reads the same way.
 
     read_bvh(text, path) -> Motion     any rotation order per joint, 0..6 channels on any joint
-    write_bvh(motion) -> str           the normalised form of :func:`mocapgeo.skeleton.convert.to_bvh`
+    write_bvh(motion) -> str           the normalised form of :func:`mocapgeo.body.convert.to_bvh`
 
 Reading is liberal in layout (tabs, runs of spaces, blank lines, CRLF, keyword case, ``{`` at
 the end of a ``JOINT`` line) and strict in structure: every problem raises
 :class:`MocapError` ``path:line: what is wrong``.  Position channels *replace* the matching
 component of the joint's OFFSET (as Blender's importer reads them), see
-:mod:`mocapgeo.skeleton.model`.  The motion block is parsed in bulk, by the compiled reader of
+:mod:`mocapgeo.body.model`.  The motion block is parsed in bulk, by the compiled reader of
 :mod:`mocapgeo.io._fastparse` where that pays (large blocks, or numba already loaded), else by
 ``numpy.loadtxt``; only when that fails is it re-read line by line to name the bad line.
 """
@@ -21,7 +21,7 @@ import numpy as np
 
 from mocapgeo.errors import MocapError
 from mocapgeo.io.numbers import fmt
-from mocapgeo.skeleton.model import Channel, Joint, Motion, Skeleton
+from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
 
 #: BVH channel name (lower case) -> (kind, axis)
 CHANNEL_NAMES = {f"{a}{k}": (k, a) for k in ("position", "rotation") for a in "xyz"}
@@ -399,7 +399,7 @@ def write_bvh(motion: Motion) -> str:
     on every other joint (plus all 3 positions, OFFSET 0, where a joint's position varies);
     an End Site on every leaf; numbers in shortest round-trip form.
     """
-    from mocapgeo.skeleton.convert import to_bvh
+    from mocapgeo.body.convert import to_bvh
 
     m = to_bvh(motion)
     sk = m.skeleton

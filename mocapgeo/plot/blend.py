@@ -20,7 +20,7 @@ def plot_blend(rows, path: str) -> None:
 
     from mocapgeo.io.atomic import write_bytes
     from mocapgeo.plot.stick import draw_strip, point_parents
-    from mocapgeo.skeleton.kinematics import world_positions
+    from mocapgeo.body.kinematics import world_positions
 
     fig, axes = plt.subplots(len(rows), 1, figsize=(10, 1.6 * len(rows)), squeeze=False)
     for k, (ax, (label, motion)) in enumerate(zip(axes[:, 0], rows)):

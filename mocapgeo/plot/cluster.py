@@ -3,7 +3,7 @@
     save_cluster_figure(path, c, D, title)        dendrogram + ordered heatmap of one matrix
     save_comparison_figure(path, panels, title)   dendrograms side by side (e.g. l2 vs shape)
 
-``c`` is a :class:`mocapgeo.ops.cluster.Clustering`. Leaf names are coloured by their true
+``c`` is a :class:`mocapgeo.library.cluster.Clustering`. Leaf names are coloured by their true
 label when the clustering has labels; each cluster's links take the colour of its majority
 label (or a colour of its own without labels), so a leaf whose colour differs from its
 branch is a misplaced motion. matplotlib (extra ``plot``) is imported only here, without

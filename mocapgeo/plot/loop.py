@@ -28,9 +28,9 @@ def plot_loop(motion, result, path: str) -> None:
     import matplotlib.pyplot as plt
 
     from mocapgeo.io.atomic import write_bytes
-    from mocapgeo.ops.loop import in_place_motions
+    from mocapgeo.loop.loopify import in_place_motions
     from mocapgeo.plot.stick import draw_strip, point_parents
-    from mocapgeo.skeleton.kinematics import world_positions
+    from mocapgeo.body.kinematics import world_positions
 
     m = result.window.n_frames
     before, after = result.before, result.after

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mocapgeo.skeleton.kinematics import GROUND, UP
+from mocapgeo.body.kinematics import GROUND, UP
 
 #: default gap between figures, in skeleton heights (as measured on the drawn poses)
 SPACING_HEIGHTS = 0.45

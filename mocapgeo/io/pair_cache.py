@@ -3,7 +3,7 @@
 One JSON-lines file per set of distance options, ``DIR/pairs-<digest>.jsonl``, where the digest
 covers the options (metric, samples, channels, ...) and the mocapgeo version.  Each line is
 ``{"a": key, "b": key, "d": distance}`` with the two curves' content keys (file bytes, skeleton
-bytes and curve options, see :func:`mocapgeo.ops.dataset.content_key`) in computation order.
+bytes and curve options, see :func:`mocapgeo.library.dataset.content_key`) in computation order.
 Lines are appended and flushed block by block: an interrupted run leaves every finished block
 behind (a torn last line is ignored), a database that grows finds its old pairs, and a changed
 file or option simply has no entries.  Values are written with ``repr``, so they read back

@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from mocapgeo.errors import MocapError
-from mocapgeo.skeleton.kinematics import GROUND, UP, skeleton_height, world_transforms
-from mocapgeo.skeleton.model import Motion
+from mocapgeo.body.kinematics import GROUND, UP, skeleton_height, world_transforms
+from mocapgeo.body.model import Motion
 
 #: shortest loop window accepted by the automatic search (seconds)
 MIN_LOOP_S = 0.5

@@ -9,7 +9,7 @@ Metrics (MATH.md s.3-6, the paper's Sec. 4.3), all on curves resampled to M segm
 
 With a route (``route_weight`` > 0, the default of every metric but l2) the distance is
 sqrt(d^2 + (route_weight * d_route)^2): the metric's distance of the angle curves and the
-elastic distance of the root's two paths on the ground (:func:`mocapgeo.ops.dataset.route`),
+elastic distance of the root's two paths on the ground (:func:`mocapgeo.library.dataset.route`),
 the product of the two spaces.
 
     options(metric, samples, channels=None, root_weight=1, heading_weight=None,
@@ -21,7 +21,7 @@ the product of the two spaces.
 
 The pair loop is cut into blocks of index pairs; each block is computed by the pure function
 :func:`pair_block`, so the same function runs in-process, on a process pool (``jobs``) and on
-a Dask cluster (``scheduler``, :mod:`mocapgeo.ops.dask_backend`).  Each unordered pair is
+a Dask cluster (``scheduler``, :mod:`mocapgeo.library.dask_backend`).  Each unordered pair is
 computed once in a canonical order, so the matrix is symmetric, has a zero diagonal and does
 not depend on ``jobs`` or on the order of the inputs.
 """
@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mocapgeo.errors import MocapError
-from mocapgeo.ops.dataset import (
+from mocapgeo.library.dataset import (
     DEFAULT_CHANNELS,
     DEFAULT_FEATURES,
     DEFAULT_HEADING_WEIGHT,
@@ -148,8 +148,8 @@ def pair_block(prepared, pairs: np.ndarray, metric: str
                ) -> tuple[np.ndarray, list[tuple[int, str]]]:
     """Distances of a block of pairs: the pure unit of work of every scheduler.
 
-    prepared: per-metric data of N curves from :func:`mocapgeo.ops.dataset.prepare` (a
-    :class:`mocapgeo.ops.dataset.Routed` adds the weighted route distance in quadrature);
+    prepared: per-metric data of N curves from :func:`mocapgeo.library.dataset.prepare` (a
+    :class:`mocapgeo.library.dataset.Routed` adds the weighted route distance in quadrature);
     pairs: (B, 2) int indices into ``prepared``, each pair in its canonical order;
     Returns (B,) distances (NaN where a pair failed) and [(row in block, message)] failures.
     Each pair is computed on its own, so a value never depends on the block it is in.
@@ -215,9 +215,9 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts: Distance
     process pool (forkserver), the prepared curves sent once to each worker.  progress(done,
     total) is called as blocks finish; on_failure(i, j, message) for each failed pair.
     scheduler: run the blocks on Dask instead ('local' or tcp://HOST:PORT, see
-    :mod:`mocapgeo.ops.dask_backend`; ``jobs`` is then the LocalCluster's worker count).
+    :mod:`mocapgeo.library.dask_backend`; ``jobs`` is then the LocalCluster's worker count).
     """
-    from mocapgeo.ops.dataset import prepare
+    from mocapgeo.library.dataset import prepare
 
     canon = np.array([canonical(cs.keys, i, j) for i, j in pairs], dtype=np.intp).reshape(-1, 2)
     values = np.full(len(canon), np.nan)
@@ -259,7 +259,7 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts: Distance
             progress(done, total)
 
     if scheduler is not None:
-        from mocapgeo.ops import dask_backend
+        from mocapgeo.library import dask_backend
 
         dask_backend.run_pairs(prepared, canon[todo], opts.metric, scheduler, jobs=jobs,
                                on_block=lambda idx, result: finish(todo[idx], result))
@@ -310,18 +310,18 @@ def distance_matrix(inputs, opts: DistanceOptions | None = None, jobs: int = 1, 
                     on_failure: Callable[[str], None] | None = None,
                     asf: str | None = None, on_error: Callable[[MocapError], None] | None = None,
                     scheduler: str | None = None):
-    """The matrix of all pairs of ``inputs``: a :class:`mocapgeo.ops.matrix_io.DistanceMatrix`.
+    """The matrix of all pairs of ``inputs``: a :class:`mocapgeo.io.matrix.DistanceMatrix`.
 
     inputs: motion paths (.amc/.bvh; sorted here by name), .npz indexes, or a CurveSet;
     opts: DistanceOptions (default: shape, M = 100, joint rotations and route); jobs: workers;
-    cache: a :class:`mocapgeo.ops.cache.PairCache`, a folder path, or None;
+    cache: a :class:`mocapgeo.io.pair_cache.PairCache`, a folder path, or None;
     progress(done, total); on_failure(message) per failed pair (then MocapError is raised at
     the end, naming how many failed: never a NaN in the matrix); asf: skeleton for AMC files;
     on_error(MocapError) per unreadable file (it is left out), else the first error raises.
     scheduler: a Dask scheduler address or 'local' (see :func:`compute_pairs`).
     """
     from mocapgeo import __version__
-    from mocapgeo.ops.matrix_io import DistanceMatrix
+    from mocapgeo.io.matrix import DistanceMatrix
 
     opts = opts or DistanceOptions()
     cs = gather(inputs, opts.curve, asf=asf, on_error=on_error)
@@ -352,7 +352,7 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
     if k < 1:
         raise MocapError(f"-k must be at least 1, not {k}")
     opts = opts or DistanceOptions()
-    from mocapgeo.ops.dataset import load_set
+    from mocapgeo.library.dataset import load_set
 
     p = load_set([probe], opts.curve, asf=asf)
     db = gather(inputs, opts.curve, asf=asf, on_error=on_error)
@@ -377,7 +377,7 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
 
     An index must have been built with the same curve options (else MocapError).
     """
-    from mocapgeo.ops.dataset import is_index, load_index, load_set
+    from mocapgeo.library.dataset import is_index, load_index, load_set
 
     if isinstance(inputs, CurveSet):
         sets = [inputs]
@@ -415,6 +415,6 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
 def _open_cache(cache, opts: DistanceOptions):
     if cache is None or not isinstance(cache, (str, os.PathLike)):
         return cache
-    from mocapgeo.ops.cache import PairCache
+    from mocapgeo.io.pair_cache import PairCache
 
     return PairCache(cache, opts.as_dict())

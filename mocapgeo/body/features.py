@@ -4,7 +4,7 @@ A joint's Euler channels depend on the file's conventions (ASF: the bone's ``axi
 subject's calibration sets differently; BVH: the channel order), so the same physical pose has
 different channel values in two files.  The local rotation relative to the parent in the bind
 (rest) frame does not: L = C E C^-1 for ASF, the channel rotation E itself for BVH (C = I), as
-:func:`mocapgeo.skeleton.kinematics.local_rotations` computes it.  Its rotation vector (axis
+:func:`mocapgeo.body.kinematics.local_rotations` computes it.  Its rotation vector (axis
 times angle, radians, in the parent's rest frame) is the feature:
 
     feature_joints(skeleton) -> [joint index]        non-root joints with rotation channels
@@ -31,7 +31,7 @@ import warnings
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from mocapgeo.skeleton.model import Motion, Skeleton
+from mocapgeo.body.model import Motion, Skeleton
 
 #: names of the three rotation-vector components of a joint
 COMPONENTS = ("x", "y", "z")
@@ -83,7 +83,7 @@ def joint_rotation_vectors(motion: Motion, joints: list[int] | None = None) -> n
     """(F, 3 J) radians: each joint's local rotation relative to its parent (L = C E C^-1) as a
     continuous rotation vector, joint after joint in the order of ``joints`` (default
     :func:`feature_joints`); column names from :func:`feature_names`."""
-    from mocapgeo.skeleton.kinematics import local_rotations
+    from mocapgeo.body.kinematics import local_rotations
 
     joints = feature_joints(motion.skeleton) if joints is None else joints
     if not joints:
@@ -113,7 +113,7 @@ def euler_angles(local: Rotation, euler: str, axis: np.ndarray | None = None,
     Of the two Euler triples of each rotation (and their 2 pi shifts) the one nearest to
     ``reference`` (F, 3) radians is returned; without it, the one nearest to the previous frame,
     so that the channels are continuous in time.  Inverse of
-    :func:`mocapgeo.skeleton.kinematics.local_rotations` for 3-dof joints.
+    :func:`mocapgeo.body.kinematics.local_rotations` for 3-dof joints.
     """
     if len(euler) != 3:
         raise ValueError(f"euler_angles needs a 3-axis sequence, not {euler!r}")

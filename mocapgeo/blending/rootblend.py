@@ -32,8 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from mocapgeo.skeleton.kinematics import GROUND, UP, local_rotations
-from mocapgeo.skeleton.model import Motion
+from mocapgeo.body.kinematics import GROUND, UP, local_rotations
+from mocapgeo.body.model import Motion
 
 #: the foot fit weighs each foot point by its contact weight to this power
 CONTACT_FOCUS = 8
@@ -296,7 +296,7 @@ def fit_to_feet(motion: Motion, strength: float = 1.0) -> Motion:
     correction adds no jerk of its own.  strength in [0, 1] scales the correction (0: the
     motion unchanged).  Requires :func:`has_root_motion`.
     """
-    from mocapgeo.ops.blendquality import foot_steps
+    from mocapgeo.blending.quality import foot_steps
 
     if motion.n_frames < 2:
         return motion

@@ -1,10 +1,10 @@
 """The weighted Karcher mean of several motions (the paper's "future work", Sec. 4.2).
 
-Each input becomes a clip as for a blend (:func:`mocapgeo.ops.blend.prepare` rules: whole
+Each input becomes a clip as for a blend (:func:`mocapgeo.blending.blend.prepare` rules: whole
 takes for ``open``; for ``closed`` and ``shape`` a C1 loop of one cycle of the first take and
 of one or two cycles of each other take, whichever is nearer to the first), all on the first
 clip's grid.  As in a blend, each curve is split into its movement (Gaussian low-pass of
-``blend.DETAIL_SMOOTHING_S``) and its detail (:func:`mocapgeo.ops.blend.split_detail` says
+``blend.DETAIL_SMOOTHING_S``) and its detail (:func:`mocapgeo.blending.blend.split_detail` says
 why): the geometry sees the movements only.  The mean movement is the core's
 :func:`mocapgeo.manifold.mean.karcher_mean` (open, closed) or
 :func:`~mocapgeo.manifold.mean.aligned_mean` (shape: alternating alignment and averaging).
@@ -26,9 +26,9 @@ import numpy as np
 
 from mocapgeo.errors import MocapError
 from mocapgeo.manifold import curves
-from mocapgeo.ops import blend as bl
-from mocapgeo.ops import rootblend
-from mocapgeo.skeleton.model import Motion
+from mocapgeo.blending import blend as bl
+from mocapgeo.blending import rootblend
+from mocapgeo.body.model import Motion
 
 #: (cycles of the first take, cycles of another) tried when matching cycle counts
 MEAN_CYCLE_PAIRS = ((1, 1), (1, 2))

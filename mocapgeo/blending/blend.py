@@ -5,7 +5,7 @@ Pipeline (:func:`blend`):
 1. **Clips.**  Each input becomes a :class:`Clip`: the frames used (the whole take for
    ``open``; for ``closed`` and ``shape`` a C1 loop of whole gait cycles made by loopify, the
    cycle counts of A and B matched by :func:`matched_cycles`), its animation curve and its
-   root track (:mod:`mocapgeo.ops.rootblend`).
+   root track (:mod:`mocapgeo.blending.rootblend`).
    Curve = joint rotations (radians, unwrapped) + the root's tilt (its rotation without
    heading) + root height / (skeleton height x ``HEIGHT_PER_RADIAN``): root height is blended
    like an angle.  B's angle columns are moved by whole turns to lie within half a turn of A's.
@@ -41,10 +41,10 @@ import numpy as np
 
 from mocapgeo.errors import MocapError
 from mocapgeo.manifold import curves
-from mocapgeo.ops import rootblend
-from mocapgeo.ops.blendquality import body_height
-from mocapgeo.skeleton.kinematics import GROUND
-from mocapgeo.skeleton.model import Motion, Skeleton
+from mocapgeo.blending import rootblend
+from mocapgeo.blending.quality import body_height
+from mocapgeo.body.kinematics import GROUND
+from mocapgeo.body.model import Motion, Skeleton
 
 SPACES = ("open", "closed", "shape")
 #: root height enters the curve as height / (skeleton height * this) radians
@@ -201,7 +201,7 @@ def find_cycle(motion: Motion, start: int | None = None, end: int | None = None,
     When the take is too short for ``cycles`` (> 1) cycles but holds one, that cycle is
     repeated (:func:`repeat_cycle`).
     """
-    from mocapgeo.ops import loop
+    from mocapgeo.loop import loopify as loop
 
     try:
         res = loop.loopify(motion, start=start, end=end,
@@ -256,7 +256,7 @@ def _drift(turn: float, displacement: np.ndarray, k: int) -> np.ndarray:
 
 def is_cyclic(motion: Motion) -> bool:
     """True if the window search finds a gait period in the take (the default-space rule)."""
-    from mocapgeo.ops.window import find_window
+    from mocapgeo.loop.window import find_window
 
     try:
         return find_window(motion).period is not None

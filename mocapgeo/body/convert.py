@@ -27,8 +27,8 @@ from itertools import permutations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from mocapgeo.skeleton.kinematics import local_rotations, skeleton_height
-from mocapgeo.skeleton.model import Channel, Joint, Motion, Skeleton
+from mocapgeo.body.kinematics import local_rotations, skeleton_height
+from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
 
 #: rotation order of a joint without rotation channels when the skeleton suggests none
 DEFAULT_ORDER = "ZXY"

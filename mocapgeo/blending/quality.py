@@ -53,8 +53,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from mocapgeo.skeleton.kinematics import GROUND, UP, skeleton_height, world_positions
-from mocapgeo.skeleton.model import Motion, Skeleton
+from mocapgeo.body.kinematics import GROUND, UP, skeleton_height, world_positions
+from mocapgeo.body.model import Motion, Skeleton
 
 #: rest-pose points this close to the lowest one (fraction of skeleton height) are feet
 FOOT_BAND = 0.06

@@ -245,9 +245,9 @@ def cluster_matrix(D, names: Sequence[str], method: str = "average", k: int | No
     """Cluster the (N, N) distances ``D`` of items ``names``; cut by ``k`` or ``threshold``.
 
     With neither, k is the number of distinct ``labels`` if given, else :func:`widest_gap_k`.
-    With ``labels`` (N true labels), the four scores of :mod:`mocapgeo.ops.evaluate`.
+    With ``labels`` (N true labels), the four scores of :mod:`mocapgeo.library.evaluate`.
     """
-    from mocapgeo.ops.evaluate import scores as _scores
+    from mocapgeo.library.evaluate import scores as _scores
 
     D = check_matrix(D, names)
     if k is not None and threshold is not None:

@@ -49,7 +49,7 @@ from mocapgeo.errors import MocapError
 #: channel selections: joint rotations only, or with the root's rotation
 CHANNELS = ("joints", "rotations")
 #: what a joint contributes: its Euler channels as the file has them, or the rotation vector of
-#: its local rotation C E C^-1 (convention-free: mocapgeo.skeleton.features)
+#: its local rotation C E C^-1 (convention-free: mocapgeo.body.features)
 FEATURES = ("euler", "rotvec")
 #: default joint features of the SRV metrics and the index: rotvec scores as euler does on
 #: subject 16 and is exactly the same for any ASF calibration (axis) or Euler order, as another
@@ -234,7 +234,7 @@ def heading(motion) -> np.ndarray:
     From the root's world rotation R (forward kinematics, so independent of the Euler
     convention): the angle of the rotation about the vertical nearest to R (module docstring).
     """
-    from mocapgeo.skeleton.kinematics import UP, local_rotations
+    from mocapgeo.body.kinematics import UP, local_rotations
 
     m = local_rotations(motion, 0).as_matrix().reshape(-1, 3, 3)
     u = UP
@@ -252,7 +252,7 @@ def route(motion) -> np.ndarray:
     tall and a short actor walking the same route alike).  A straight walk runs along the
     first column; a 90-degree turn ends along the second.
     """
-    from mocapgeo.skeleton.kinematics import UP, local_translations, skeleton_height
+    from mocapgeo.body.kinematics import UP, local_translations, skeleton_height
 
     height = skeleton_height(motion.skeleton)
     if not (np.isfinite(height) and height > 0):
@@ -282,7 +282,7 @@ def motion_curve(motion, options: CurveOptions) -> np.ndarray:
         raise MocapError(f"has {motion.n_frames} frame(s); a curve needs at least {MIN_FRAMES}",
                          motion.source or None)
     if options.features == "rotvec":
-        from mocapgeo.skeleton.features import joint_rotation_vectors
+        from mocapgeo.body.features import joint_rotation_vectors
 
         angles = joint_rotation_vectors(motion)
         if options.channels == "rotations":

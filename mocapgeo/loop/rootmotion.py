@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from mocapgeo.ops.window import _yaw_rotate, heading
-from mocapgeo.skeleton.kinematics import GROUND, UP, local_rotations
-from mocapgeo.skeleton.model import Motion, Skeleton
+from mocapgeo.loop.window import _yaw_rotate, heading
+from mocapgeo.body.kinematics import GROUND, UP, local_rotations
+from mocapgeo.body.model import Motion, Skeleton
 
 #: heading changes per cycle below this (radians, 1 degree) are not treated as a turning loop:
 #: the root rotation channels are then closed as they are, without an Euler round trip

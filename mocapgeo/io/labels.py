@@ -12,7 +12,7 @@ without its extension (``16_01`` or ``16_01.amc``).
 Subject 16 (CMU): coarse labels ``jump``, ``run`` (run and run/jog), ``walk``; fine labels
 ``jump`` and, for walks and runs, the gait and the path: ``walk-straight``, ``walk-veer``,
 ``walk-turn`` (90-degree turn), ``walk-stop`` and the same four for ``run``. Left and right
-are merged. Run ``python -m mocapgeo.ops.labels DESCRIPTIONS.tsv OUTDIR`` to (re)write
+are merged. Run ``python -m mocapgeo.io.labels DESCRIPTIONS.tsv OUTDIR`` to (re)write
 ``OUTDIR/subject16.tsv`` and ``OUTDIR/subject16_fine.tsv``.
 """
 
@@ -32,7 +32,7 @@ DESCRIPTIONS_HEADER = ("trial", "description")
 PATH_WORDS = (("stop", "stop"), ("90-degree", "turn"), ("veer", "veer"))
 PATH_DEFAULT = "straight"
 #: first line of the generated label files
-GENERATED = ("CMU subject 16, from DESCRIPTIONS.tsv by: python -m mocapgeo.ops.labels "
+GENERATED = ("CMU subject 16, from DESCRIPTIONS.tsv by: python -m mocapgeo.io.labels "
              "DESCRIPTIONS.tsv OUTDIR")
 
 
@@ -148,13 +148,13 @@ def subject16_labels(text: str, path: str | None = None) -> tuple[dict[str, str]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m mocapgeo.ops.labels DESCRIPTIONS.tsv OUTDIR``: write the two label files."""
+    """``python -m mocapgeo.io.labels DESCRIPTIONS.tsv OUTDIR``: write the two label files."""
     from mocapgeo.io import read_text
     from mocapgeo.io.atomic import write_text
 
     args = list(sys.argv[1:] if argv is None else argv)
     if len(args) != 2:
-        sys.stderr.write("usage: python -m mocapgeo.ops.labels DESCRIPTIONS.tsv OUTDIR\n")
+        sys.stderr.write("usage: python -m mocapgeo.io.labels DESCRIPTIONS.tsv OUTDIR\n")
         return 2
     source, outdir = args
     try:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from mocapgeo.skeleton.model import Motion, Skeleton
+from mocapgeo.body.model import Motion, Skeleton
 
 _AXIS = {"x": 0, "y": 1, "z": 2}
 #: the world frame's vertical axis (index of x, y, z): ASF/AMC and BVH files are y-up ...

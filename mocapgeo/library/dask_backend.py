@@ -4,7 +4,7 @@
     block_size(n_pairs, threads, seconds_per_pair) -> pairs/block  the block rule
     connect(scheduler, jobs) -> context manager yielding a Client
 
-The unit of work is :func:`mocapgeo.ops.distance.pair_block`, the very function of a local run,
+The unit of work is :func:`mocapgeo.library.distance.pair_block`, the very function of a local run,
 fed the same canonical pairs: the values are the local ones, bit for bit.  The prepared curves
 are scattered once to every worker (``broadcast=True``); each task carries only its (B, 2) pair
 indices.  Results are handed to ``on_block`` as they complete (``distributed.as_completed``), so
@@ -158,7 +158,7 @@ def probe_block(prepared, pairs: np.ndarray, metric: str, seconds: float = PROBE
     ``pairs`` (B, 2) is exhausted.
     Each pair is computed alone by pair_block, so the values are those of any other block.
     """
-    from mocapgeo.ops.distance import pair_block
+    from mocapgeo.library.distance import pair_block
 
     pairs = np.asarray(pairs, dtype=np.intp).reshape(-1, 2)
     values, failures = [], []
@@ -198,7 +198,7 @@ def _realigned(prepared) -> Shipment:
 
 
 def _block_task(shipment: Shipment, pairs: np.ndarray, metric: str):
-    from mocapgeo.ops.distance import pair_block
+    from mocapgeo.library.distance import pair_block
 
     return pair_block(shipment.prepared, pairs, metric)
 
@@ -212,7 +212,7 @@ def run_pairs(prepared, pairs: np.ndarray, metric: str, scheduler: str, jobs: in
               client=None) -> np.ndarray:
     """Distances of ``pairs`` (P, 2) (indices into ``prepared``, canonical order) on Dask.
 
-    prepared: from :func:`mocapgeo.ops.dataset.prepare`; scheduler: 'local' (a LocalCluster
+    prepared: from :func:`mocapgeo.library.dataset.prepare`; scheduler: 'local' (a LocalCluster
     of ``jobs`` workers) or an address; on_block(rows, (values, failures)) is called in this
     process as each block completes, rows (B,) indexing ``pairs``, failures [(row in block,
     message)] as from pair_block.  block: pairs per block (skips the probe), default by the

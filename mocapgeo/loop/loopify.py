@@ -30,10 +30,11 @@ import numpy as np
 from mocapgeo.errors import MocapError
 from mocapgeo.manifold import closed
 from mocapgeo.manifold.curves import normalize, srv, srv_inverse
-from mocapgeo.ops import rootmotion, seam
-from mocapgeo.ops.window import Window, find_window, pose_features
-from mocapgeo.skeleton.kinematics import GROUND, point_names, skeleton_height, world_positions
-from mocapgeo.skeleton.model import Motion
+from mocapgeo.loop import rootmotion
+from mocapgeo.loop import seam
+from mocapgeo.loop.window import Window, find_window, pose_features
+from mocapgeo.body.kinematics import GROUND, point_names, skeleton_height, world_positions
+from mocapgeo.body.model import Motion
 
 #: length channels join the curve at this many skeleton heights per radian
 LENGTH_PER_RADIAN = 0.5

@@ -1,5 +1,5 @@
 """Skeletons, motions and forward kinematics."""
 
-from mocapgeo.skeleton.model import Channel, Joint, Motion, Skeleton
+from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
 
 __all__ = ["Channel", "Joint", "Motion", "Skeleton"]

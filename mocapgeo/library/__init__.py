@@ -1,0 +1,1 @@
+"""Motion libraries: curve sets, distance matrices and nearest neighbours, executors, clustering and its evaluation."""

@@ -1,0 +1,1 @@
+"""Loops: the loop window, its root motion, the seamless closure and seam measures."""

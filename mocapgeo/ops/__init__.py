@@ -1,1 +1,0 @@
-"""Operations on motions built on the manifold core: loopify, blend, distance, cluster."""
