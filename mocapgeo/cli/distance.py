@@ -104,8 +104,8 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
 
     from mocapgeo import __version__
     from mocapgeo.cli.common import expand_inputs, n_jobs
-    from mocapgeo.library import distance as dist
     from mocapgeo.io import matrix as matrix_io
+    from mocapgeo.library import distance as dist
 
     if not query and click.get_current_context().get_parameter_source("k").name != "DEFAULT":
         raise click.UsageError("-k counts the neighbours of --query FILE; without --query the "
@@ -122,7 +122,8 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
         if query:
             probe, names, values = dist.nearest(
                 query, paths, k, opts, jobs=workers, cache=cache_dir, progress=bar,
-                on_failure=rep.error, asf=asf, on_error=on_error, scheduler=scheduler)
+                on_failure=rep.error, asf=asf, on_error=on_error, scheduler=scheduler,
+                note=rep.detail)
             text = matrix_io.dumps_neighbours(probe, names, values, out_fmt, metric=metric,
                                               options=opts.as_dict(), version=__version__)
         else:
@@ -183,7 +184,10 @@ def index(inputs, samples, channels, root_weight, heading_weight, route_weight, 
             rep.note(f"mocapgeo: {e}; building it anew")
     cs = dataset.load_set(paths, opts, asf=asf, on_error=rep.error if keep_going else None,
                           reuse=old)
-    dataset.save_index(cs, output)
+    from mocapgeo.library import search
+
+    stored = search.load_shape_norms(output) if old is not None else {}
+    dataset.save_index(cs, output, shape_norms=search.norms_for(cs, stored))
     reused = 0 if old is None else len(set(old.keys) & set(cs.keys))
     rep.note(f"indexed {len(cs)} motions ({reused} reused, {len(cs) - reused} read) -> {output}")
     if rep.failures:

@@ -434,8 +434,9 @@ def prepare(curves: np.ndarray, metric: str, route_weight: float = 0.0):
 
 # -- the index file ----------------------------------------------------------------------------
 
-def save_index(cs: CurveSet, path: str) -> None:
-    """Write ``cs`` to an .npz (atomic, no pickle): names, paths, hashes, keys, curves, options."""
+def save_index(cs: CurveSet, path: str, shape_norms: np.ndarray | None = None) -> None:
+    """Write ``cs`` to an .npz (atomic, no pickle): names, paths, hashes, keys, curves, options;
+    shape_norms (N, n): the shape search's bounds (:mod:`mocapgeo.library.search`), if given."""
     import io
 
     from mocapgeo.io.atomic import write_bytes
@@ -448,7 +449,8 @@ def save_index(cs: CurveSet, path: str) -> None:
         samples=np.array(cs.options.samples), channels=np.array(cs.options.channels),
         root_weight=np.array(cs.options.root_weight),
         heading_weight=np.array(cs.options.heading_weight),
-        route_weight=np.array(cs.options.route_weight), features=np.array(cs.options.features))
+        route_weight=np.array(cs.options.route_weight), features=np.array(cs.options.features),
+        **({} if shape_norms is None else {"shape_norms": np.asarray(shape_norms, np.float64)}))
     write_bytes(path, buf.getvalue())
 
 

@@ -343,16 +343,20 @@ def distance_matrix(inputs, opts: DistanceOptions | None = None, jobs: int = 1, 
 
 def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: int = 1,
             cache=None, progress=None, on_failure=None, asf: str | None = None,
-            on_error=None, scheduler: str | None = None) -> tuple[str, list[str], np.ndarray]:
+            on_error=None, scheduler: str | None = None,
+            note: Callable[[str], None] | None = None) -> tuple[str, list[str], np.ndarray]:
     """The ``k`` motions of ``inputs`` nearest to ``probe`` (a path), without the full matrix.
 
     Returns (probe name, names, distances) sorted by distance then name.  Entries with the
-    probe's own content (the same file) are left out.  Other arguments as distance_matrix.
+    probe's own content (the same file) are left out.  shape: the exact search of
+    :mod:`mocapgeo.library.search` (lower bounds prune, the answer is the full scan's; note(msg)
+    is told how many distances it computed); the others compute every distance.  Other
+    arguments as distance_matrix.
     """
     if k < 1:
         raise MocapError(f"-k must be at least 1, not {k}")
     opts = opts or DistanceOptions()
-    from mocapgeo.library.dataset import load_set
+    from mocapgeo.library.dataset import is_index, load_set
 
     p = load_set([probe], opts.curve, asf=asf)
     db = gather(inputs, opts.curve, asf=asf, on_error=on_error)
@@ -360,6 +364,22 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
     if not keep:
         raise MocapError("the database holds nothing but the probe itself")
     db = db.subset(keep)
+    if opts.metric == "shape":
+        from mocapgeo.library import search
+
+        stored = {}
+        for path in ([] if isinstance(inputs, CurveSet) else inputs):
+            if is_index(path):
+                stored.update(search.load_shape_norms(str(path)))
+        found = search.knn(p, db, k, opts, norms=search.norms_for(db, stored), jobs=jobs,
+                           cache=_open_cache(cache, opts), on_failure=on_failure,
+                           scheduler=scheduler)
+        if progress:
+            progress(found.computed, found.computed)
+        if note:
+            note(f"computed {found.computed} of {found.candidates} distances (the lower bound"
+                 f" pruned {100 * found.pruned:.0f} %)")
+        return p.names[0], found.names, found.distances
     cs = CurveSet.concat([p, db])
     failures = _Failures(on_failure)
     values = compute_pairs(cs, [(0, j) for j in range(1, len(cs))], opts, jobs=jobs,
