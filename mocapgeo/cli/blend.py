@@ -173,10 +173,11 @@ def _check_plot(path: str | None) -> None:
                    "--linear blends are never corrected).")
 @click.option("--report", "report_path", help="Write a JSON report ('-' = stdout).")
 @click.option("--plot", "plot_path", help="Write a PNG of stick-figure strips: A, blends, B.")
+@click.option("--html", "html_path", help="Write a page playing A, the blends and B in step.")
 @verbosity_options
 def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_choice, fps,
-          samples, window_a, window_b, cycles_text, no_foot_fit, report_path, plot_path, quiet,
-          verbose):
+          samples, window_a, window_b, cycles_text, no_foot_fit, report_path, plot_path,
+          html_path, quiet, verbose):
     """Blend motion A into motion B along a geodesic of animation curves (paper Sec. 4.2).
 
     A or B may be '-' (stdin: BVH, or AMC with --asf).
@@ -205,7 +206,7 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
     windows = (_window(window_a, a.fps, "window-a", a_path),
                _window(window_b, b.fps, "window-b", b_path))
     skel = _skeleton(skeleton_choice, a, b)
-    s_run = s_list + ([0.0, 1.0] if plot_path else [])
+    s_run = s_list + ([0.0, 1.0] if plot_path or html_path else [])
     res = run_blend(a, b, s_run, space=chosen, linear=linear, samples=samples,
                     frame_time=None if fps is None else 1.0 / fps, skeleton=skel,
                     windows=windows, fit_feet=False if no_foot_fit else None, cycles=cycles)
@@ -243,6 +244,13 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
         rows = [("A (s = 0)", ends[0])]
         rows += [(f"s = {_s_text(s)}", mo) for s, mo in zip(s_list, res.motions)]
         plot_blend(rows + [("B (s = 1)", ends[1])], plot_path)
+    if html_path:
+        from mocapgeo.view.html import write
+        from mocapgeo.view.pages import blend_page
+
+        names = tuple("stdin" if p == "-" else os.path.splitext(os.path.basename(p))[0]
+                      for p in (a_path, b_path))
+        write(blend_page(ends[0], res.motions, ends[1], s_list, names), html_path)
     return 0
 
 
@@ -265,9 +273,10 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
               help="Baseline: the weighted average of the curves at the aligned times and "
               "clock the mean finds, root not foot-fitted (as blend --linear).")
 @click.option("--report", "report_path", help="Write a JSON report ('-' = stdout).")
+@click.option("--html", "html_path", help="Write a page playing the mean and the inputs in step.")
 @verbosity_options
 def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, linear,
-         report_path, quiet, verbose):
+         report_path, html_path, quiet, verbose):
     """Weighted Karcher mean of several motions (e.g. a typical walk), with its convergence.
 
     Inputs: files, folders or globs.  All need the same joints and channels.
@@ -307,4 +316,10 @@ def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, li
         from mocapgeo.io.atomic import write_text
 
         write_text(report_path, _json(dict(r, output=output)))
+    if html_path:
+        from mocapgeo.library.dataset import _display_names
+        from mocapgeo.view.html import write
+        from mocapgeo.view.pages import mean_page
+
+        write(mean_page(motions, _display_names(paths), res.motion, r["distances"]), html_path)
     return 0

@@ -39,12 +39,15 @@ PLOT_EXTENSIONS = (".png", ".svg", ".pdf")
 @click.option("--plot", "plot_path", default=None,
               help="Draw the dendrogram (labels coloured) and the ordered heatmap "
                    "(.png, .svg, .pdf; needs matplotlib).")
+@click.option("--html", "html_path", default=None,
+              help="Write a page with the dendrogram and the ordered heatmap; clicking a "
+                   "name plays that motion (motion inputs).")
 @distance_options
 @verbosity_options
 @click.pass_context
 def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tree_path,
-            newick_path, plot_path, metric, samples, channels, root_weight, heading_weight,
-            route_weight, features, asf, cache_dir, jobs, quiet, verbose):
+            newick_path, plot_path, html_path, metric, samples, channels, root_weight,
+            heading_weight, route_weight, features, asf, cache_dir, jobs, quiet, verbose):
     """Cluster a distance matrix (CSV/JSON from `mocapgeo distance`, or '-' for stdin), or
     motion files, folders, globs and .npz indexes (their matrix is computed as `distance`
     computes it, with the same options).
@@ -98,6 +101,13 @@ def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tr
 
         title = f"{dm.metric or 'distance'}, {method} linkage"
         save_cluster_figure(plot_path, result, dm.matrix, title=title)
+    if html_path:
+        from mocapgeo.view.html import write
+        from mocapgeo.view.pages import cluster_page
+
+        motions = {} if source != "motions" else _motions_of(inputs, dm.names, asf)
+        write(cluster_page(result, dm.matrix, motions,
+                           title=f"{dm.metric or 'distance'}, {method} linkage"), html_path)
     for path, text in reversed(texts):  # stdout last, after every file is in place
         write_text(path, text)
     return 0
@@ -144,6 +154,18 @@ def _read_inputs(ctx, inputs, distance_args, rep):
     if len(paths) < 2 and not paths[0].lower().endswith(".npz"):
         raise MocapError("clustering needs at least 2 motions", paths[0])
     return _motions_matrix(paths, distance_args, rep), "motions"
+
+
+def _motions_of(inputs, names, asf) -> dict:
+    """{name: Motion} of the motion files among ``inputs`` that the matrix names."""
+    from mocapgeo.cli.common import expand_inputs
+    from mocapgeo.io import load
+    from mocapgeo.library.dataset import _display_names
+
+    files = [p for p in expand_inputs(inputs, extensions=(".amc", ".bvh", ".npz"))
+             if not p.lower().endswith(".npz")]
+    wanted = set(names)
+    return {n: load(p, asf) for n, p in zip(_display_names(files), files) if n in wanted}
 
 
 def _motions_matrix(paths, a, rep):

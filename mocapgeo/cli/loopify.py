@@ -88,6 +88,12 @@ def process(src: str, opts: dict) -> dict:
         from mocapgeo.plot.loop import plot_loop
 
         plot_loop(motion, result, opts["plot"])
+    if opts["html"]:
+        from mocapgeo.view.html import write
+        from mocapgeo.view.pages import loop_page
+
+        label = "stdin" if src == "-" else os.path.splitext(os.path.basename(src))[0]
+        write(loop_page(motion, result, label), opts["html"])
     return report
 
 
@@ -117,11 +123,13 @@ def _process_entry(args):
 @click.option("--report", "report_path", help="Write the seam report as JSON ('-' = stdout).")
 @click.option("--plot", "plot_path",
               help="Write a PNG of the seam before/after (a folder for several inputs).")
+@click.option("--html", "html_path",
+              help="Write a page playing the take and its loop (a folder for several inputs).")
 @jobs_option
 @keep_going_option
 @verbosity_options
 def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report_path,
-            plot_path, jobs, keep_going, quiet, verbose):
+            plot_path, html_path, jobs, keep_going, quiet, verbose):
     """Make seamless loops of motion files (ASF/AMC or BVH) by projecting their curves onto
     the closed curves (paper Sec. 4.1) with a C1 seam.
 
@@ -142,6 +150,8 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
         os.makedirs(output, exist_ok=True)
     if several and plot_path:
         os.makedirs(plot_path, exist_ok=True)
+    if several and html_path:
+        os.makedirs(html_path, exist_ok=True)
     if report_path == "-" and output == "-":
         raise click.UsageError("--report - and -o - cannot both use stdout")
     if plot_path:
@@ -152,7 +162,8 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
     base = {"asf": asf, "fmt": fmt, "start": start, "end": end, "cycles": cycles,
             "in_place": in_place, "seam": seam}
     tasks = [(p, dict(base, dst=output_path(p, output, fmt, several),
-                      plot=_side_path(plot_path, p, several, ".png"))) for p in paths]
+                      plot=_side_path(plot_path, p, several, ".png"),
+                      html=_side_path(html_path, p, several, ".html"))) for p in paths]
     workers = min(n_jobs(jobs), len(tasks))
     reports: list[dict] = []
     outcomes = []

@@ -30,6 +30,7 @@ COMMANDS = {
     "distance": "mocapgeo.cli.distance:distance",
     "cluster": "mocapgeo.cli.cluster:cluster",
     "index": "mocapgeo.cli.distance:index",
+    "view": "mocapgeo.cli.view:view",
 }
 
 #: one-line help shown by ``mocapgeo --help`` without importing the commands
@@ -42,6 +43,7 @@ SUMMARIES = {
     "distance": "Distance matrix (or nearest neighbours) of motions.",
     "cluster": "Hierarchical clustering of a distance matrix or of motion files.",
     "index": "Precompute the curves of a motion database into an .npz index.",
+    "view": "Write one HTML file that plays motions side by side in 3D (offline).",
 }
 
 
