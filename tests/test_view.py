@@ -144,3 +144,15 @@ def test_loopify_html_for_several_inputs_goes_to_a_folder(tmp_path):
         m = loop["frames"] // 3
         assert loop["seams"] == [0, m, 2 * m]
         assert d["tables"][0]["title"] == "seam"
+
+
+def test_mean_html_plays_the_mean_and_the_inputs_in_step(tmp_path):
+    out = tmp_path / "mean.html"
+    r = CliRunner().invoke(cli, ["mean", str(SAMPLES / "16_15.amc"), str(SAMPLES / "16_35.amc"),
+                                 "--space", "open", "-o", str(tmp_path / "mean.bvh"),
+                                 "--html", str(out), "-q"])
+    assert r.exit_code == 0, r.output
+    d = _page_json(out.read_text())
+    assert [c["label"] for c in d["clips"]] == ["mean", "16_15", "16_35"]
+    assert d["sync"] == "normalized" and len(d["tracks"]) == 3
+    assert [row[0] for row in d["tables"][0]["rows"]] == ["16_15", "16_35"]

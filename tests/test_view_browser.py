@@ -9,6 +9,7 @@ and change between two frames.
 
 from __future__ import annotations
 
+import functools
 import io
 import time
 
@@ -68,6 +69,7 @@ def _open(driver, path):
     return url
 
 
+@functools.cache
 def _expected(kind: str) -> list[np.ndarray]:
     """The tool's FK of each clip of a page, (F, P, 3) file units; None: checked otherwise."""
     walk, run, jump = sample("16_15"), sample("16_35"), sample("16_01")
@@ -185,10 +187,18 @@ def test_clicking_a_leaf_plays_that_motion(driver, pages):
         assert _wait_for_frame_change(driver, 0) > 0
 
 
-def _image(driver):
+def _scene(driver) -> np.ndarray:
+    """(h, w, 3) the screenshot's pixels of the 3D scene (the canvas)."""
     from PIL import Image
 
-    return np.asarray(Image.open(io.BytesIO(driver.get_screenshot_as_png())).convert("RGB"))
+    img = np.asarray(Image.open(io.BytesIO(driver.get_screenshot_as_png())).convert("RGB"))
+    r = driver.find_element("id", "scene").rect
+    x, y = int(r["x"]), int(r["y"])
+    return img[y:y + int(r["height"]), x:x + int(r["width"])].astype(np.int32)
+
+
+def _rgb(hex_colour: str) -> np.ndarray:
+    return np.array([int(hex_colour[k:k + 2], 16) for k in (1, 3, 5)])
 
 
 @pytest.mark.parametrize("kind", ["view", "loop", "blend", "cluster"])
@@ -197,11 +207,14 @@ def test_screenshots_are_not_blank_and_change(driver, pages, kind):
     _open(driver, pages[kind])
     m = driver.execute_script("return window.mocapgeo.visible()[0]")
     n = driver.execute_script(f"return window.mocapgeo.clips[{m}].frames")
-    driver.execute_script(f"window.mocapgeo.seek({m}, 0)")
-    a = _image(driver)
-    driver.execute_script(f"window.mocapgeo.seek({m}, {n // 2})")
-    b = _image(driver)
-    for img in (a, b):
-        colours = np.unique(img.reshape(-1, 3), axis=0)
-        assert len(colours) > 20, "the screenshot is blank"
-    assert (np.abs(a.astype(int) - b.astype(int)).sum(axis=-1) > 30).sum() > 200
+    colour = _rgb(driver.execute_script(
+        f"return JSON.parse(document.getElementById('mocapgeo-data').textContent)"
+        f".clips[{m}].colour"))
+    shots = []
+    for f in (n // 4, n // 2):  # frames without a seam flash
+        driver.execute_script(f"window.mocapgeo.seek({m}, {f})")
+        shots.append(_scene(driver))
+    for img in shots:
+        # the figure is drawn: many pixels of its colour on the light background
+        assert (np.abs(img - colour).sum(axis=-1) < 60).sum() > 150, "the scene is blank"
+    assert (np.abs(shots[0] - shots[1]).sum(axis=-1) > 30).sum() > 200

@@ -10,7 +10,7 @@
   // scene sizes, in body heights
   const LANE_GAP = 0.6, JOINT_RADIUS = 0.018, BONE_WIDTH = 0.014, GRID_STEP = 0.5;
   const TRAIL_SECONDS = 2, SEAM_FLASH_FRAMES = 3, NEAR = 0.05, FOV = 0.8;
-  const FLASH = "#ff1f4b", BACKGROUND = "#fbfbfa", GRID = "#d9d9d4", SHADOW = "rgba(0,0,0,0.10)";
+  const JOINT_EDGE = "rgba(0,0,0,0.35)", FLASH = "#ff1f4b", BACKGROUND = "#fbfbfa", GRID = "#d9d9d4", SHADOW = "rgba(0,0,0,0.10)";
   const VIRIDIS = ["#440154", "#3b528b", "#21918c", "#5ec962", "#fde725"];
 
   function decode(b64) {
@@ -147,13 +147,8 @@
   }
 
   // ---- drawing ------------------------------------------------------------------------------
-  const prims = [];   // reused: {z, kind, x0, y0, x1, y1, r, colour}
-  let nPrims = 0;
-  function prim() {
-    if (nPrims === prims.length) prims.push({});
-    return prims[nPrims++];
-  }
-
+  // Each figure is drawn in three batched paths (floor shadow, bones, joints), figures back to
+  // front by the depth of their root; line widths and joint sizes follow that depth.
   function flashing(c, f) {
     for (const s of c.seams) if (Math.abs(f - s) < SEAM_FLASH_FRAMES) return true;
     return false;
@@ -193,11 +188,13 @@
     ctx.globalAlpha = 1;
   }
 
-  function collect(lane, f) {
+  function drawFigure(lane, f) {
     const c = lane.clip, o = lane.offset, P = c.p, pos = c.pos, base = f * P * 3;
     const colour = flashing(c, f) ? FLASH : c.colour;
     c.drawnFrame = f; c.drawnOffset = o.slice();
-    ctx.strokeStyle = SHADOW; ctx.lineWidth = Math.max(1, H / 300);
+    toCam(pos[base] + o[0], pos[base + 1] + o[1], pos[base + 2] + o[2], ca);
+    const depth = Math.max(NEAR, ca[2]);
+    ctx.strokeStyle = SHADOW; ctx.lineWidth = Math.max(1, (BONE_WIDTH * focal) / depth);
     ctx.beginPath();
     for (let j = 0; j < P; j++) {
       const q = c.parents[j];
@@ -206,24 +203,38 @@
       if (segment(pos[a] + o[0], 0, pos[a + 2] + o[2], pos[b] + o[0], 0, pos[b + 2] + o[2])) {
         ctx.moveTo(sx(ca), sy(ca)); ctx.lineTo(sx(cb), sy(cb));
       }
+    }
+    ctx.stroke();
+    ctx.strokeStyle = colour; ctx.lineWidth = Math.max(1, (2 * BONE_WIDTH * focal) / depth);
+    ctx.beginPath();
+    for (let j = 0; j < P; j++) {
+      const q = c.parents[j];
+      if (q < 0) continue;
+      const a = base + j * 3, b = base + q * 3;
       if (segment(pos[a] + o[0], pos[a + 1] + o[1], pos[a + 2] + o[2], pos[b] + o[0], pos[b + 1] + o[1], pos[b + 2] + o[2])) {
-        const e = prim();
-        e.kind = 0; e.z = (ca[2] + cb[2]) / 2; e.x0 = sx(ca); e.y0 = sy(ca); e.x1 = sx(cb); e.y1 = sy(cb);
-        e.r = (BONE_WIDTH * focal) / e.z; e.colour = colour;
+        ctx.moveTo(sx(ca), sy(ca)); ctx.lineTo(sx(cb), sy(cb));
       }
     }
     ctx.stroke();
+    ctx.fillStyle = colour; ctx.strokeStyle = JOINT_EDGE; ctx.lineWidth = 1;
+    ctx.beginPath();
     for (let j = 0; j < P; j++) {
       const a = base + j * 3;
       toCam(pos[a] + o[0], pos[a + 1] + o[1], pos[a + 2] + o[2], ca);
       if (ca[2] < NEAR) continue;
-      const e = prim();
-      e.kind = 1; e.z = ca[2]; e.x0 = sx(ca); e.y0 = sy(ca); e.r = (JOINT_RADIUS * focal) / ca[2]; e.colour = colour;
+      const x = sx(ca), y = sy(ca), r = Math.max(1.5, (JOINT_RADIUS * focal) / ca[2]);
+      ctx.moveTo(x + r, y); ctx.arc(x, y, r, 0, 2 * Math.PI);
     }
+    ctx.fill(); ctx.stroke();
     // label above the head
-    const top = c.hi[1] + 0.15;
-    toCam(pos[base] + o[0], top, pos[base + 2] + o[2], ca);
-    if (ca[2] > NEAR) lane.labelAt = [sx(ca), sy(ca)]; else lane.labelAt = null;
+    toCam(pos[base] + o[0], c.hi[1] + 0.15, pos[base + 2] + o[2], ca);
+    lane.labelAt = ca[2] > NEAR ? [sx(ca), sy(ca)] : null;
+  }
+
+  function rootDepth(lane) {
+    const c = lane.clip, b = frameOf(c) * c.p * 3, o = lane.offset;
+    toCam(c.pos[b] + o[0], c.pos[b + 1] + o[1], c.pos[b + 2] + o[2], ca);
+    return ca[2];
   }
 
   function draw() {
@@ -236,22 +247,12 @@
       for (const l of state.lanes) { const c = l.clip, b = frameOf(c) * c.p * 3; x += c.pos[b] + l.offset[0]; z += c.pos[b + 2] + l.offset[2]; }
       state.cam.target[0] = x / state.lanes.length; state.cam.target[2] = z / state.lanes.length;
     }
-    nPrims = 0;
-    for (const l of state.lanes) {
+    const order = state.lanes.map((l) => [rootDepth(l), l]).sort((a, b) => b[0] - a[0]);
+    ctx.lineCap = "round"; ctx.lineJoin = "round";
+    for (const [, l] of order) {
       const f = frameOf(l.clip);
       if (state.trails) drawTrails(l, f);
-      collect(l, f);
-    }
-    const list = prims.slice(0, nPrims).sort((a, b) => b.z - a.z);
-    ctx.lineCap = "round";
-    for (const e of list) {
-      if (e.kind === 0) {
-        ctx.strokeStyle = e.colour; ctx.lineWidth = Math.max(1, 2 * e.r);
-        ctx.beginPath(); ctx.moveTo(e.x0, e.y0); ctx.lineTo(e.x1, e.y1); ctx.stroke();
-      } else {
-        ctx.fillStyle = e.colour; ctx.beginPath(); ctx.arc(e.x0, e.y0, Math.max(1.5, e.r), 0, 2 * Math.PI); ctx.fill();
-        ctx.strokeStyle = "rgba(0,0,0,0.35)"; ctx.lineWidth = 1; ctx.stroke();
-      }
+      drawFigure(l, f);
     }
     ctx.font = `${Math.round(12 * (window.devicePixelRatio || 1))}px system-ui, sans-serif`;
     ctx.textAlign = "center"; ctx.fillStyle = "#333";
