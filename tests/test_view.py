@@ -156,3 +156,20 @@ def test_mean_html_plays_the_mean_and_the_inputs_in_step(tmp_path):
     assert [c["label"] for c in d["clips"]] == ["mean", "16_15", "16_35"]
     assert d["sync"] == "normalized" and len(d["tracks"]) == 3
     assert [row[0] for row in d["tables"][0]["rows"]] == ["16_15", "16_35"]
+
+
+def test_cluster_html_of_a_matrix_has_the_figures_and_no_motions(tmp_path):
+    csv = tmp_path / "d.csv"
+    csv.write_text("name,a,b,c\na,0,1,4\nb,1,0,3\nc,4,3,0\n")
+    out = tmp_path / "c.html"
+    r = CliRunner().invoke(cli, ["cluster", str(csv), "-k", "2", "--html", str(out), "-q"])
+    assert r.exit_code == 0, r.output
+    d = _page_json(out.read_text())
+    cl = d["cluster"]
+    assert d["clips"] == [] and cl["clip_of"] == [-1, -1, -1]
+    assert sorted(cl["order"]) == [0, 1, 2] and cl["names"] == ["a", "b", "c"]
+    # the heatmap is the matrix in leaf order, colours span the pairs (not the zero diagonal)
+    assert (cl["vmin"], cl["vmax"]) == (1.0, 4.0)
+    order = cl["order"]
+    full = np.array([[0, 1, 4], [1, 0, 3], [4, 3, 0]], dtype=float)
+    np.testing.assert_array_equal(np.array(cl["matrix"]), full[np.ix_(order, order)])
