@@ -14,6 +14,8 @@
   const VIRIDIS = ["#440154", "#3b528b", "#21918c", "#5ec962", "#fde725"];
 
   function decode(b64) {
+    // the built-in decoder where the browser has it (about 3x faster), else atob
+    if (Uint8Array.fromBase64) return new Float32Array(Uint8Array.fromBase64(b64).buffer);
     const s = atob(b64), n = s.length, u = new Uint8Array(n);
     for (let i = 0; i < n; i++) u[i] = s.charCodeAt(i);
     return new Float32Array(u.buffer);
