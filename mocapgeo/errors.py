@@ -28,3 +28,18 @@ class MocapError(Exception):
         if self.path is not None:
             return self
         return MocapError(self.message, path, self.line)
+
+
+class MocapWarning(UserWarning):
+    """Something the user should know that does not stop the run (a dropped cache entry, a
+    cache that cannot be written, a suspicious unit): shown as ``mocapgeo: warning: ...``."""
+
+
+def printable(text: str) -> str:
+    """``text`` with control characters (ESC, newline, ...) written as ``\\xNN`` escapes: what
+    a file or joint name is shown as on a terminal, always on one line."""
+    if text.isprintable():
+        return text
+    return "".join(ch if ch.isprintable() else
+                   (f"\\x{ord(ch):02x}" if ord(ch) < 0x100 else f"\\u{ord(ch):04x}")
+                   for ch in text)

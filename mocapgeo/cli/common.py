@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import click
 
-from mocapgeo.errors import MocapError
+from mocapgeo.errors import MocapError, printable
 
 MOTION_EXTENSIONS = (".amc", ".bvh")
 
@@ -31,7 +31,7 @@ class Reporter:
             click.echo(msg, err=True)
 
     def error(self, err: Exception | str) -> None:
-        text = str(err)
+        text = printable(str(err))
         self.failures.append(text)
         click.echo(f"mocapgeo: {text}", err=True)
 

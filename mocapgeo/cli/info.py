@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import click
 
+from mocapgeo.errors import MocapError, printable
+
 from mocapgeo.cli.common import (
     asf_option,
     expand_inputs,
@@ -40,7 +42,7 @@ def describe(motion, path: str, skeleton_path: str | None) -> dict:
 
 def _text(d: dict, verbose: bool) -> str:
     skel = f" (skeleton {d['skeleton']})" if d["skeleton"] else ""
-    lines = [f"{d['path']}",
+    lines = [printable(d["path"]),
              f"  format    {d['format']}{skel}",
              f"  joints    {d['n_joints']}",
              f"  channels  {d['n_channels']}",
@@ -48,10 +50,12 @@ def _text(d: dict, verbose: bool) -> str:
              f"  fps       {d['fps']:.6g} (frame time {d['frame_time']:.6g} s)",
              f"  duration  {d['duration']:.3f} s"]
     if verbose:
-        width = max(len(j["name"]) for j in d["joints"])
+        names = {j["name"]: printable(j["name"]) for j in d["joints"]}
+        width = max(len(v) for v in names.values())
         for j in d["joints"]:
             end = "  +end site" if j["end_site"] else ""
-            lines.append(f"    {j['name']:<{width}}  <- {j['parent'] or '-':<{width}}  "
+            parent = names[j["parent"]] if j["parent"] else "-"
+            lines.append(f"    {names[j['name']]:<{width}}  <- {parent:<{width}}  "
                          f"{' '.join(j['channels']) or '(no channels)'}{end}")
     return "\n".join(lines)
 
@@ -87,5 +91,9 @@ def info(inputs, as_json, asf, keep_going, quiet, verbose):
 
     status = run_batch(paths, work, rep, keep_going)
     if as_json:
-        click.echo(json.dumps(described, indent=2))
+        try:
+            text = json.dumps(described, indent=2, allow_nan=False)
+        except ValueError as e:               # strict JSON only: never Infinity or NaN
+            raise MocapError(f"cannot write JSON: {e}") from None
+        click.echo(text)
     return status

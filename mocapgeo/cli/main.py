@@ -81,28 +81,129 @@ def cli(ctx, debug):
     ctx.obj["debug"] = debug
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (what ``timeout``, systemd and batch schedulers send): unwinds like Ctrl-C, so
+    workers are stopped and finished cache entries kept, then exits 143."""
+
+
+#: exit status of a run stopped by SIGINT / SIGTERM (128 + the signal number, as shells report)
+EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
+
+
+#: causes followed back from an exception to the interruption behind it
+MAX_CAUSES = 8
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+def _interruption(exc: BaseException) -> KeyboardInterrupt | None:
+    """The KeyboardInterrupt behind ``exc``: itself, or the cause of a SystemError that a
+    compiled function raised when the signal arrived inside it."""
+    seen = 0
+    while exc is not None and seen < MAX_CAUSES:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        exc, seen = exc.__cause__ or exc.__context__, seen + 1
+    return None
+
+
 def main(argv=None):
     """Entry point: runs the group, turns MocapError into one line and exit status 1."""
+    import signal
+
+    from mocapgeo.errors import printable
+
     debug = "--debug" in (sys.argv[1:] if argv is None else argv)
+    signal.signal(signal.SIGTERM, _raise_terminated)
+    _show_mocap_warnings()
     try:
         rv = cli.main(args=argv, prog_name="mocapgeo", standalone_mode=False)
-    except click.exceptions.Abort:
-        click.echo("mocapgeo: aborted", err=True)
-        sys.exit(130)
+    except click.exceptions.Abort as e:   # click's form of a KeyboardInterrupt (or EOF)
+        stop = _interruption(e)
+        if isinstance(stop, Terminated):
+            _say("mocapgeo: terminated")
+            sys.exit(EXIT_TERMINATED)
+        _say("mocapgeo: interrupted" if stop is not None else "mocapgeo: aborted")
+        sys.exit(EXIT_INTERRUPTED)
     except click.ClickException as e:
         e.show()
         sys.exit(e.exit_code)
     except MocapError as e:
         if debug:
             raise
-        click.echo(f"mocapgeo: {e}", err=True)
+        _say(f"mocapgeo: {printable(str(e))}")
         sys.exit(1)
-    except KeyboardInterrupt:
-        click.echo("mocapgeo: interrupted", err=True)
-        sys.exit(130)
     except BrokenPipeError:
+        _quiet_stdout()
+        sys.exit(1)
+    except OSError as e:
+        if debug or e.filename is not None:
+            raise
+        # an error on a stream (stdout on a full disk): files name themselves as MocapError
+        _quiet_stdout()
+        _say(f"mocapgeo: cannot write the output: {e.strerror or e}")
+        sys.exit(1)
+    except MemoryError:
+        if debug:
+            raise
+        _say("mocapgeo: out of memory (an input is larger than this machine can hold)")
+        sys.exit(1)
+    except BaseException as e:
+        stop = _interruption(e)
+        if stop is None or debug:
+            raise
+        terminated = isinstance(stop, Terminated)
+        _say("mocapgeo: terminated" if terminated else "mocapgeo: interrupted")
+        sys.exit(EXIT_TERMINATED if terminated else EXIT_INTERRUPTED)
+    try:
+        sys.stdout.flush()
+    except OSError as e:
+        _quiet_stdout()
+        _say(f"mocapgeo: cannot write the output: {e.strerror or e}")
         sys.exit(1)
     sys.exit(rv if isinstance(rv, int) else 0)
+
+
+def _show_mocap_warnings() -> None:
+    """Show :class:`MocapWarning` as one line ``mocapgeo: warning: ...`` on stderr (each
+    message once); other warnings as Python shows them."""
+    import warnings
+
+    from mocapgeo.errors import MocapWarning, printable
+
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, MocapWarning):
+            _say(f"mocapgeo: warning: {printable(str(message))}")
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+
+
+def _say(message: str) -> None:
+    """A message on stderr; a stderr that cannot take it is ignored."""
+    try:
+        click.echo(message, err=True)
+    except OSError:
+        pass
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's final flush of a broken or full
+    stdout raises nothing more."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover

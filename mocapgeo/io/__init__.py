@@ -11,6 +11,7 @@ Every problem with a file raises :class:`mocapgeo.MocapError` ``path:line: what 
 from __future__ import annotations
 
 import os
+import stat
 
 from mocapgeo.errors import MocapError
 
@@ -31,20 +32,64 @@ def format_of(path: str, fmt: str | None = None) -> str:
     return ext
 
 
-def read_text(path: str) -> str:
-    """The file's text (``'-'``: standard input), LF and CRLF alike (newlines made LF)."""
+#: the largest input file read, in bytes (motions, skeletons, labels, matrices, caches): a
+#: bound on memory for a file that is not what its name says
+MAX_INPUT_BYTES = 256 * 2**20
+
+
+def open_input(path: str, limit: int = MAX_INPUT_BYTES):
+    """``path`` opened for binary reading if it is a regular file of at most ``limit`` bytes.
+
+    A FIFO, device, socket or folder is refused (MocapError) without blocking on it, whether
+    named directly or through a symlink (``x.bvh -> /dev/zero``).
+    """
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
+    try:
+        fd = os.open(path, flags)
+    except OSError as e:
+        raise MocapError(e.strerror or str(e), path) from None
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise MocapError("is a folder, not a file", path)
+        if not stat.S_ISREG(st.st_mode):
+            raise MocapError("not a regular file (a FIFO, device or socket is never read)", path)
+        if st.st_size > limit:
+            raise MocapError(f"file of {st.st_size} bytes is over the {limit}-byte limit of "
+                             "an input", path)
+        os.set_blocking(fd, True)
+    except BaseException:
+        os.close(fd)
+        raise
+    return os.fdopen(fd, "rb")
+
+
+def read_bytes(path: str, limit: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of a regular file (see :func:`open_input`), or of standard input for ``'-'``;
+    more than ``limit`` bytes are refused."""
     try:
         if str(path) == "-":
             import sys
 
-            data = sys.stdin.buffer.read()
+            data = sys.stdin.buffer.read(limit + 1)
         else:
-            with open(path, "rb") as fh:
-                data = fh.read()
+            with open_input(path, limit) as fh:
+                data = fh.read(limit + 1)
     except OSError as e:
         raise MocapError(e.strerror or str(e), path) from None
+    if len(data) > limit:
+        raise MocapError(f"more than the {limit}-byte limit of an input", path)
+    return data
+
+
+def read_text(path: str) -> str:
+    """The file's text (``'-'``: standard input), LF and CRLF alike (newlines made LF).
+
+    UTF-8 (a leading byte-order mark is dropped), else Latin-1.
+    """
+    data = read_bytes(path)
     try:
-        text = data.decode("utf-8")
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError:
         text = data.decode("latin-1")
     return text.replace("\r\n", "\n").replace("\r", "\n")

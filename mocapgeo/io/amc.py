@@ -21,7 +21,7 @@ import numpy as np
 
 from mocapgeo.errors import MocapError
 from mocapgeo.io.asf import number
-from mocapgeo.io.numbers import fmt
+from mocapgeo.io.numbers import fmt, whole_number
 from mocapgeo.body.model import Channel, Motion, Skeleton
 
 #: seconds per frame when the caller gives none (CMU captures at 120 frames per second)
@@ -126,13 +126,14 @@ def _read_frames(lines: list[str], start: int, sk: Skeleton, path) -> _Body:
             continue
         name = toks[0]
         if len(toks) == 1 and name.isascii() and name.isdigit():
+            frame_no = whole_number(name, path, k + 1, "frame number")
             if frame < 0:
-                body.first = int(name)
+                body.first = frame_no
             else:
                 _check_complete(sk, seen, frame, in_frame, expected, body.first, frame_line,
                                 False, path)
             frame += 1
-            if int(name) != body.first + frame:
+            if frame_no != body.first + frame:
                 raise MocapError(f"frame number {name} where {body.first + frame} was expected "
                                  "(frames must be numbered consecutively)", path, k + 1)
             frame_line, in_frame = k + 1, 0

@@ -27,7 +27,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from mocapgeo.errors import MocapError
-from mocapgeo.io.numbers import fmt
+from mocapgeo.io.numbers import fmt, whole_number
 from mocapgeo.body.model import Channel, Joint, Skeleton
 
 #: sections an ASF may hold, each at most once
@@ -266,7 +266,7 @@ def _parse_bonedata(meta, args, body, path, n):
         if key == "id":
             if len(vals) != 1 or not (vals[0].isascii() and vals[0].isdigit()):
                 raise MocapError("bone id must be one non-negative integer", path, ln)
-            bone[key] = int(vals[0])
+            bone[key] = whole_number(vals[0], path, ln, "bone id")
         elif key == "name":
             if len(vals) != 1:
                 raise MocapError("bone name must be one word", path, ln)
@@ -381,14 +381,15 @@ def _check_hierarchy(meta: dict, path) -> None:
             if c == p:
                 raise MocapError(f"bone {c!r} is its own parent", path, ln)
             parent[c], where[c] = p, ln
+    reachable = {ROOT_NAME}          # bones known to lead to the root: each walked once
     for b in meta["bones"]:
         name = b["name"]
         if name not in parent:
             raise MocapError(f"bone {name!r} is not in the hierarchy (not reachable from "
                              f"{ROOT_NAME})", path, b["_lines"]["name"])
-        chain, node = [name], parent[name]
-        while node != ROOT_NAME:
-            if node in chain:
+        chain, on_chain, node = [name], {name}, parent[name]
+        while node not in reachable:
+            if node in on_chain:
                 loop = " -> ".join(chain[chain.index(node):] + [node])
                 raise MocapError(f"hierarchy cycle {loop} (not reachable from {ROOT_NAME})",
                                  path, where[name])
@@ -396,7 +397,9 @@ def _check_hierarchy(meta: dict, path) -> None:
                 raise MocapError(f"bone {name!r} is not reachable from {ROOT_NAME}: its "
                                  f"ancestor {node!r} has no parent", path, where[name])
             chain.append(node)
+            on_chain.add(node)
             node = parent[node]
+        reachable.update(chain)
     for b in meta["bones"]:
         b.pop("_lines", None)
 

@@ -20,12 +20,15 @@ import warnings
 import numpy as np
 
 from mocapgeo.errors import MocapError
-from mocapgeo.io.numbers import fmt
+from mocapgeo.io.numbers import fmt, whole_number
 from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
 
 #: BVH channel name (lower case) -> (kind, axis)
 CHANNEL_NAMES = {f"{a}{k}": (k, a) for k in ("position", "rotation") for a in "xyz"}
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+#: the Frame Time a file may give, seconds: a fps beyond a million, or a frame longer than an
+#: hour, is a damaged header (and 1 / Frame Time must stay a finite fps)
+FRAME_TIME_RANGE = (1e-6, 3600.0)
 _COUNT = re.compile(r"[0-9]+")
 _NON_FINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
 _FRAMES = re.compile(r"frames\s*:\s*(.*)", re.IGNORECASE)
@@ -109,7 +112,7 @@ def _parse_name(text: str, keyword: str, line: int, path: str) -> str:
 def _parse_channels(toks, path, line) -> list[tuple[str, str]]:
     if len(toks) < 2 or not _COUNT.fullmatch(toks[1]):
         raise MocapError("CHANNELS needs a count and the channel names", path, line)
-    n = int(toks[1])
+    n = whole_number(toks[1], path, line, "CHANNELS count")
     names = toks[2:]
     if len(names) != n:
         raise MocapError(f"CHANNELS says {n} but names {len(names)}", path, line)
@@ -218,7 +221,7 @@ def _parse_header(src: _Lines) -> tuple[int, float, int]:
         raise src.error(f"expected 'Frames: N', found {text[:40]!r}", line)
     if not _COUNT.fullmatch(m.group(1)):
         raise src.error(f"Frames: {m.group(1)!r} is not a whole number", line)
-    n = int(m.group(1))
+    n = whole_number(m.group(1), src.path, line, "Frames:")
     if n < 1:
         raise src.error("Frames: 0, the file holds no motion", line)
     ln, _, text = src.next("Frame Time:")
@@ -229,6 +232,10 @@ def _parse_header(src: _Lines) -> tuple[int, float, int]:
     dt = _number(tok, src.path, ln, "Frame Time")
     if not dt > 0:
         raise src.error(f"Frame Time must be positive, got {tok}", ln)
+    lo, hi = FRAME_TIME_RANGE
+    if not lo <= dt <= hi:
+        raise src.error(f"Frame Time {tok} s is outside {lo:g} .. {hi:g} s (a million frames a"
+                        " second to one frame an hour)", ln)
     return n, dt, line
 
 

@@ -178,37 +178,106 @@ def read_matrix(source: str) -> DistanceMatrix:
 
     ``source`` is taken as text when it holds a newline or starts with '{'. The format is
     sniffed from the content. Checks: square, names unique, finite, symmetric, zero diagonal.
+    A CSV file is read row by row, so memory stays within a few times the matrix itself.
     """
+    from mocapgeo.io import open_input, read_bytes
+
     source = str(source)
     if "\n" in source or source.lstrip().startswith("{"):
         text, where = source, "<text>"
+    elif source != "-" and not _starts_with_brace(source):
+        with open_input(source) as fh:
+            dm = _parse_csv(_csv_lines(fh, source), source, _file_size(fh))
+        _check(dm, source)
+        return dm
     else:
         where = "<stdin>" if source == "-" else source
         try:
-            if source == "-":
-                raw = sys.stdin.buffer.read()
-            else:
-                with open(source, "rb") as fh:
-                    raw = fh.read()
-        except OSError as e:
-            raise MocapError(e.strerror or str(e), source) from None
-        try:
-            text = raw.decode("utf-8-sig")         # the same bytes whatever the locale
+            text = read_bytes(source).decode("utf-8-sig")   # the same bytes whatever the locale
         except UnicodeDecodeError:
             raise MocapError("not a text file (expected a CSV or JSON distance matrix)",
                              where) from None
     if not text.strip():
         raise MocapError("empty input (expected a CSV or JSON distance matrix)", where)
-    dm = _parse_json(text, where) if text.lstrip().startswith("{") else _parse_csv(text, where)
+    if text.lstrip().startswith("{"):
+        dm = _parse_json(text, where)
+    else:
+        dm = _parse_csv(io.StringIO(text, newline=""), where, len(text))
     _check(dm, where)
     return dm
 
 
+#: bytes read at a time while looking at the start of a matrix file
+SNIFF_CHUNK = 1 << 16
+
+
+def _starts_with_brace(path: str) -> bool:
+    """Whether the file's first non-blank character (after a byte-order mark) is '{'."""
+    from mocapgeo.io import open_input
+
+    with open_input(path) as fh:
+        while True:
+            chunk = fh.read(SNIFF_CHUNK)
+            if not chunk:
+                return False
+            chunk = chunk.removeprefix(b"\xef\xbb\xbf").lstrip()
+            if chunk:
+                return chunk[:1] == b"{"
+
+
+def _file_size(fh) -> int:
+    return os.fstat(fh.fileno()).st_size
+
+
+def _csv_lines(fh, where: str):
+    """The lines of a CSV file (text, newlines kept) read lazily, each at most as long as a
+    row of the header's motions can be; a decoding error is a MocapError."""
+    fields = _header_fields(fh, where)
+    longest = fields * (csv.field_size_limit() + 3)
+    text = io.TextIOWrapper(fh, encoding="utf-8-sig", newline="")
+    try:
+        while line := text.readline(longest + 1):
+            if len(line) > longest:
+                raise MocapError(f"a line longer than a row of {fields - 1} distances can be",
+                                 where)
+            yield line
+    except UnicodeDecodeError:
+        raise MocapError("not a text file (expected a CSV or JSON distance matrix)",
+                         where) from None
+
+
+def _header_fields(fh, where: str) -> int:
+    """Fields in the first line of binary file ``fh`` (counted in chunks; ``fh`` is rewound).
+
+    A header with more names than the file could hold distances for (each of the N^2 cells
+    takes at least two bytes), or longer than its fields can be, is refused here, before any
+    of it is held in memory.
+    """
+    size = _file_size(fh)
+    fields, length = 1, 0
+    while chunk := fh.read(SNIFF_CHUNK):
+        end = chunk.find(b"\n")
+        part = chunk if end < 0 else chunk[:end]
+        fields += part.count(b",")
+        length += len(part)
+        if 2 * (fields - 1) ** 2 > size:
+            raise MocapError(f"the header names more motions ({fields - 1} and counting) than a"
+                             f" file of {size} bytes can hold distances for", where, 1)
+        if length > fields * (csv.field_size_limit() + 3):
+            raise MocapError("the header holds a name longer than a field may be", where, 1)
+        if end >= 0:
+            break
+    fh.seek(0)
+    return fields
+
+
 def _parse_json(text: str, where: str) -> DistanceMatrix:
     try:
-        doc = json.loads(text)
+        doc = json.loads(text, parse_int=_json_int)
     except json.JSONDecodeError as e:
         raise MocapError(f"invalid JSON: {e.msg}", where, e.lineno) from None
+    except RecursionError:
+        raise MocapError("invalid JSON: nested too deeply", where) from None
     if not isinstance(doc, dict) or "matrix" not in doc or "names" not in doc:
         raise MocapError("not a distance matrix (JSON needs 'names' and 'matrix')", where)
     names, rows = doc["names"], doc["matrix"]
@@ -236,42 +305,79 @@ def _parse_json(text: str, where: str) -> DistanceMatrix:
         raise MocapError(str(e), where) from None
 
 
+def _json_int(token: str) -> int | float:
+    """A JSON integer: an int if it has at most MAX_COUNT_DIGITS digits, else its float (inf
+    when out of range: refused by the finiteness check), so no digit count is ever too long."""
+    from mocapgeo.io.numbers import MAX_COUNT_DIGITS
+
+    return int(token) if len(token) <= MAX_COUNT_DIGITS else float(token)
+
+
 def _number(x) -> float:
     if isinstance(x, bool) or not isinstance(x, (int, float)):
         raise TypeError(repr(x))
     return float(x)
 
 
-def _parse_csv(text: str, where: str) -> DistanceMatrix:
-    reader = csv.reader(io.StringIO(text, newline=""))
+def _parse_csv(lines, where: str, size: int) -> DistanceMatrix:
+    """A CSV matrix from an iterable of lines of a source of ``size`` characters or bytes.
+
+    Row by row: a header naming more motions than the source could hold (each of the N^2
+    cells takes at least two characters) is refused before any row is stored.
+    """
+    reader = csv.reader(_limited_header(lines, where, size))
+    rows, names, header_line = [], None, 0
     try:
-        rows = [(reader.line_num, r) for r in reader if r]
+        for r in reader:
+            if not r:
+                continue
+            if names is None:
+                header_line, names = reader.line_num, [n.strip() for n in r[1:]]
+                if not names:
+                    raise MocapError("the header row names no motions", where, header_line)
+                continue
+            ln, i = reader.line_num, len(rows)
+            if i >= len(names):
+                raise MocapError(f"{len(names)} names in the header but more rows", where, ln)
+            if len(r) != len(names) + 1:
+                raise MocapError(f"expected a name and {len(names)} distances, got {len(r)} "
+                                 "fields", where, ln)
+            if r[0].strip() != names[i]:
+                raise MocapError(f"row name {r[0].strip()!r} is not the header's "
+                                 f"{names[i]!r}", where, ln)
+            row = np.empty(len(names))
+            for k, cell in enumerate(r[1:]):
+                try:
+                    row[k] = float(cell)
+                except ValueError:
+                    raise MocapError(f"not a number: {cell.strip()[:40]!r}", where,
+                                     ln) from None
+            rows.append(row)
     except csv.Error as e:
         raise MocapError(f"invalid CSV: {e}", where, reader.line_num) from None
-    header_line, header = rows[0]
-    names = [n.strip() for n in header[1:]]
-    if not names:
-        raise MocapError("the header row names no motions", where, header_line)
-    if len(rows) - 1 != len(names):
-        raise MocapError(f"{len(names)} names in the header but {len(rows) - 1} rows", where,
-                         rows[-1][0])
-    m = np.empty((len(names), len(names)))
-    for i, (ln, r) in enumerate(rows[1:]):
-        if len(r) != len(names) + 1:
-            raise MocapError(f"expected a name and {len(names)} distances, got {len(r)} fields",
-                             where, ln)
-        if r[0].strip() != names[i]:
-            raise MocapError(f"row name {r[0].strip()!r} is not the header's {names[i]!r}",
-                             where, ln)
-        for k, cell in enumerate(r[1:]):
-            try:
-                m[i, k] = float(cell)
-            except ValueError:
-                raise MocapError(f"not a number: {cell.strip()!r}", where, ln) from None
+    if names is None:
+        raise MocapError("empty input (expected a CSV or JSON distance matrix)", where)
+    if len(rows) != len(names):
+        raise MocapError(f"{len(names)} names in the header but {len(rows)} rows", where,
+                         reader.line_num)
     try:
-        return DistanceMatrix(names, m)
+        return DistanceMatrix(names, np.array(rows).reshape(len(names), len(names)))
     except ValueError as e:
         raise MocapError(str(e), where, header_line) from None
+
+
+def _limited_header(lines, where: str, size: int):
+    """``lines``, refusing a first line with more fields than a matrix of ``size`` allows."""
+    it = iter(lines)
+    for line in it:
+        if line.strip():
+            names = line.count(",")
+            if 2 * names ** 2 > size:
+                raise MocapError(f"the header names {names} motions, more than a source "
+                                 f"of {size} bytes can hold distances for", where, 1)
+        yield line
+        break
+    yield from it
 
 
 def _check(dm: DistanceMatrix, where: str) -> None:

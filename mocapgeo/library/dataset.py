@@ -63,6 +63,9 @@ MIN_SAMPLES = 8
 MIN_FRAMES = 2
 #: largest closure residual |G(q)| accepted after projecting onto C^c
 CLOSURE_TOL = 1e-8
+#: most an index's curves may shrink when compressed: curves of real motions compress about
+#: 1.2 : 1 (float noise), so a far higher ratio is a file of zeros built to fill memory
+MAX_CURVES_COMPRESSION = 20
 #: tag and layout version of the index file; bump when its arrays change meaning
 INDEX_TAG = "mocapgeo-index-3"
 #: default channel selection: joint rotations; the root's Euler channels are convention-specific,
@@ -190,9 +193,11 @@ class CurveSet:
 
 def file_sha256(path: str) -> str:
     """Hex sha256 of the file's bytes."""
+    from mocapgeo.io import open_input
+
     h = hashlib.sha256()
     try:
-        with open(path, "rb") as fh:
+        with open_input(path) as fh:
             for chunk in iter(lambda: fh.read(HASH_CHUNK), b""):
                 h.update(chunk)
     except OSError as e:
@@ -330,6 +335,8 @@ def load_set(paths: Sequence[str], options: CurveOptions, asf: str | None = None
     layout = None
     for p in paths:
         try:
+            if not os.path.basename(p).isprintable():
+                raise MocapError("its file name holds a control character (rename it)", p)
             sha = file_sha256(p)
             skel_path = _skeleton_file(p, asf)
             if skel_path is not None and skel_path not in skeletons:
@@ -366,6 +373,16 @@ def load_set(paths: Sequence[str], options: CurveOptions, asf: str | None = None
 
 # -- per-metric preparation --------------------------------------------------------------------
 
+class CurveError(MocapError):
+    """Curves that cannot be prepared for a metric: ``bad`` = [(index, reason), ...]."""
+
+    def __init__(self, bad: Sequence[tuple[int, str]]):
+        self.bad = list(bad)
+        i, why = self.bad[0]
+        more = f" (and {len(self.bad) - 1} more)" if len(self.bad) > 1 else ""
+        super().__init__(f"curve {i}: {why}{more}")
+
+
 @dataclass(frozen=True, eq=False)
 class Routed:
     """Prepared curves whose last ``ROUTE_DIMS`` columns are a route, kept apart.
@@ -398,9 +415,14 @@ def prepare(curves: np.ndarray, metric: str, route_weight: float = 0.0):
     route_weight > 0 (the curves' options): the last ``ROUTE_DIMS`` columns are a route; the
     result is then a :class:`Routed` of the above for the other columns and the routes' SRVs.
     Each curve is prepared on its own (the result never depends on the set it is in).
-    Raises MocapError naming the index of a curve that cannot be prepared (e.g. no motion).
+    Raises :class:`CurveError` listing every curve that cannot be prepared (no motion, NaN).
     """
     curves = np.asarray(curves, dtype=np.float64)
+    if curves.ndim == 3:
+        broken = ~np.isfinite(curves).all(axis=(1, 2))
+        if broken.any():
+            raise CurveError([(int(i), "its curve holds NaN or inf")
+                              for i in np.flatnonzero(broken)])
     if route_weight > 0:
         if curves.ndim != 3 or curves.shape[2] <= ROUTE_DIMS:
             raise MocapError(f"curves of shape {curves.shape} hold no route columns")
@@ -413,7 +435,7 @@ def prepare(curves: np.ndarray, metric: str, route_weight: float = 0.0):
     from mocapgeo.manifold import closed
     from mocapgeo.manifold import curves as mc
 
-    out = []
+    out, bad = [], []
     for i, c in enumerate(curves):
         try:
             q, _ = mc.normalize(mc.srv(c))
@@ -427,8 +449,11 @@ def prepare(curves: np.ndarray, metric: str, route_weight: float = 0.0):
 
                 q = reparam.prepare(q, closed=True)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as e:
-            raise MocapError(f"curve {i}: {e}") from None
+            bad.append((i, str(e) or type(e).__name__))
+            continue
         out.append(q)
+    if bad:
+        raise CurveError(bad)
     return out if metric == "shape" else np.stack(out)
 
 
@@ -455,18 +480,36 @@ def save_index(cs: CurveSet, path: str, shape_norms: np.ndarray | None = None) -
 
 
 def load_index(path: str) -> CurveSet:
-    """Read an index written by :func:`save_index` (MocapError if it is not one)."""
+    """Read an index written by :func:`save_index` (MocapError if it is not one).
+
+    Refused: a file that is not regular (see :func:`mocapgeo.io.open_input`), curves that
+    compress beyond :data:`MAX_CURVES_COMPRESSION`, and curves whose shape disagrees with the
+    names or the sample count the index says it holds.
+    """
+    from mocapgeo.io import open_input
+
     try:
-        with np.load(path, allow_pickle=False) as z:
-            if "tag" not in z.files or str(z["tag"]) != INDEX_TAG:
-                raise MocapError(f"not a mocapgeo index (expected {INDEX_TAG}; rebuild it with"
-                                 " 'mocapgeo index')", path)
-            options = CurveOptions(int(z["samples"]), str(z["channels"]),
-                                   float(z["root_weight"]), float(z["heading_weight"]),
-                                   float(z["route_weight"]), str(z["features"]))
-            return CurveSet(tuple(z["names"].tolist()), tuple(z["paths"].tolist()),
-                            tuple(z["sha256"].tolist()), tuple(z["keys"].tolist()),
-                            z["curves"], options)
+        with open_input(path) as fh:
+            _check_compression(fh, path)
+            with np.load(fh, allow_pickle=False) as z:
+                if "tag" not in z.files or str(z["tag"]) != INDEX_TAG:
+                    raise MocapError(f"not a mocapgeo index (expected {INDEX_TAG}; rebuild it"
+                                     " with 'mocapgeo index')", path)
+                options = CurveOptions(int(z["samples"]), str(z["channels"]),
+                                       float(z["root_weight"]), float(z["heading_weight"]),
+                                       float(z["route_weight"]), str(z["features"]))
+                names, curves = tuple(z["names"].tolist()), z["curves"]
+                if not all(isinstance(n, str) and n.isprintable() and n for n in names):
+                    raise MocapError("its motion names must be non-empty, without control"
+                                     " characters; rebuild it", path)
+                if (curves.ndim != 3 or curves.shape[0] != len(names)
+                        or curves.shape[1] != options.samples + 1):
+                    raise MocapError(f"its curves have shape {curves.shape}, not ({len(names)},"
+                                     f" {options.samples + 1}, n) for {len(names)} motions of"
+                                     f" --samples {options.samples}; rebuild it", path)
+                return CurveSet(names, tuple(z["paths"].tolist()),
+                                tuple(z["sha256"].tolist()), tuple(z["keys"].tolist()),
+                                curves, options)
     except MocapError:
         raise
     except ValueError as e:
@@ -474,8 +517,20 @@ def load_index(path: str) -> CurveSet:
             raise MocapError("not a mocapgeo index: it holds pickled Python objects, which are "
                              "never loaded", path) from None
         raise MocapError(f"cannot read the index: {e}", path) from None
-    except (OSError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as e:
+    except (OSError, KeyError, EOFError, TypeError, zipfile.BadZipFile, zlib.error) as e:
         raise MocapError(f"cannot read the index: {e}", path) from None
+
+
+def _check_compression(fh, path: str) -> None:
+    """Refuse an index whose curves would inflate far beyond real curves (``fh`` rewound)."""
+    with zipfile.ZipFile(fh) as zf:
+        for info in zf.infolist():
+            if info.filename == "curves.npy" and info.file_size > MAX_CURVES_COMPRESSION * max(
+                    info.compress_size, 1):
+                raise MocapError(f"its curves inflate from {info.compress_size} to"
+                                 f" {info.file_size} bytes, beyond what curves of real motions"
+                                 " do; refused (rebuild it with 'mocapgeo index')", path)
+    fh.seek(0)
 
 
 def is_index(path: str) -> bool:

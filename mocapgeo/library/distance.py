@@ -194,7 +194,10 @@ def block_size(n_pairs: int, workers: int) -> int:
 _WORKER: dict = {}
 
 
-def _init_worker(prepared, metric: str) -> None:
+def _init_worker(prepared, metric: str, main_pid: int) -> None:
+    from mocapgeo.library.workers import start_worker
+
+    start_worker(main_pid)
     _WORKER["prepared"] = prepared
     _WORKER["metric"] = metric
 
@@ -272,15 +275,16 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts: Distance
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     ctx = multiprocessing.get_context("forkserver" if os.name == "posix" else "spawn")
+    from mocapgeo.library.workers import stop_pool
+
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
-                             initargs=(prepared, opts.metric)) as pool:
-        futures = {pool.submit(_worker_block, canon[rows]): rows for rows in blocks}
+                             initargs=(prepared, opts.metric, os.getpid())) as pool:
         try:
+            futures = {pool.submit(_worker_block, canon[rows]): rows for rows in blocks}
             for fut in as_completed(futures):
                 finish(futures[fut], fut.result())
         except BaseException:
-            for fut in futures:
-                fut.cancel()
+            stop_pool(pool)           # interrupted: the blocks in flight are not waited for
             raise
     return values
 
@@ -324,14 +328,15 @@ def distance_matrix(inputs, opts: DistanceOptions | None = None, jobs: int = 1, 
     from mocapgeo.io.matrix import DistanceMatrix
 
     opts = opts or DistanceOptions()
-    cs = gather(inputs, opts.curve, asf=asf, on_error=on_error)
+    cs, prepared = _prepared_set(gather(inputs, opts.curve, asf=asf, on_error=on_error),
+                                 opts, on_error)
     n = len(cs)
     cache = _open_cache(cache, opts)
     iu, ju = np.triu_indices(n, 1)
     failures = _Failures(on_failure)
     values = compute_pairs(cs, list(zip(iu, ju)), opts, jobs=jobs, cache=cache,
                            progress=progress, on_failure=_pair_failure_reporter(cs, failures),
-                           scheduler=scheduler)
+                           prepared=prepared, scheduler=scheduler)
     if failures:
         raise MocapError(f"{len(failures)} of {len(values)} pairs failed; no matrix written")
     m = np.zeros((n, n))
@@ -358,7 +363,7 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
     opts = opts or DistanceOptions()
     from mocapgeo.library.dataset import is_index, load_set
 
-    p = load_set([probe], opts.curve, asf=asf)
+    p, _ = _prepared_set(load_set([probe], opts.curve, asf=asf), opts, None)
     db = gather(inputs, opts.curve, asf=asf, on_error=on_error)
     keep = [i for i, key in enumerate(db.keys) if key != p.keys[0]]
     if not keep:
@@ -366,25 +371,35 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
     db = db.subset(keep)
     if opts.metric == "shape":
         from mocapgeo.library import search
+        from mocapgeo.library.dataset import CurveError
 
         stored = {}
         for path in ([] if isinstance(inputs, CurveSet) else inputs):
             if is_index(path):
                 stored.update(search.load_shape_norms(str(path)))
-        found = search.knn(p, db, k, opts, norms=search.norms_for(db, stored), jobs=jobs,
-                           cache=_open_cache(cache, opts), on_failure=on_failure,
-                           scheduler=scheduler)
+
+        def pruned_search(db):
+            return search.knn(p, db, k, opts, norms=search.norms_for(db, stored), jobs=jobs,
+                              cache=_open_cache(cache, opts), on_failure=on_failure,
+                              scheduler=scheduler)
+
+        try:
+            found = pruned_search(db)
+        except CurveError:            # a take with no shape curve: named, then left out
+            found = pruned_search(_prepared_set(db, opts, on_error)[0])
         if progress:
             progress(found.computed, found.computed)
         if note:
             note(f"computed {found.computed} of {found.candidates} distances (the lower bound"
                  f" pruned {100 * found.pruned:.0f} %)")
         return p.names[0], found.names, found.distances
-    cs = CurveSet.concat([p, db])
+    cs, prepared = _prepared_set(CurveSet.concat([p, db]), opts, on_error)
+    db = cs.subset(range(1, len(cs)))
     failures = _Failures(on_failure)
     values = compute_pairs(cs, [(0, j) for j in range(1, len(cs))], opts, jobs=jobs,
                            cache=_open_cache(cache, opts), progress=progress,
-                           on_failure=_pair_failure_reporter(cs, failures), scheduler=scheduler)
+                           on_failure=_pair_failure_reporter(cs, failures), prepared=prepared,
+                           scheduler=scheduler)
     if failures:
         raise MocapError(f"{len(failures)} of {len(values)} pairs failed")
     order = sorted(range(len(values)), key=lambda r: (values[r], db.names[r]))[:k]
@@ -430,6 +445,32 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
         raise MocapError(f"two inputs share the name {dup[0]!r} (give each motion once)")
     order = sorted(range(len(cs)), key=lambda i: (cs.names[i], cs.paths[i]))
     return cs.subset(order)
+
+
+def _prepared_set(cs: CurveSet, opts: DistanceOptions,
+                  on_error: Callable[[MocapError], None] | None):
+    """(cs, its prepared curves) without the motions whose curve cannot be prepared.
+
+    Each such motion is a MocapError naming its file (a take of two frames, NaN curves in an
+    index): raised at once without ``on_error``, else handed to it and the motion left out.
+    """
+    from mocapgeo.library.dataset import CurveError, prepare
+
+    try:
+        return cs, prepare(cs.curves, opts.metric, cs.options.route_weight)
+    except CurveError as e:
+        bad = dict(e.bad)
+    errors = [MocapError(f"no {opts.metric} curve can be made of it: {why}", cs.paths[i])
+              for i, why in bad.items()]
+    if on_error is None:
+        raise errors[0]
+    for err in errors:
+        on_error(err)
+    keep = [i for i in range(len(cs)) if i not in bad]
+    if not keep:
+        raise MocapError("no motion could be read")
+    cs = cs.subset(keep)
+    return cs, prepare(cs.curves, opts.metric, cs.options.route_weight)
 
 
 def _open_cache(cache, opts: DistanceOptions):
