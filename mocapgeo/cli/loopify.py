@@ -82,8 +82,6 @@ def process(src: str, opts: dict) -> dict:
     end = parse_frame(opts["end"], motion.fps, "end", src)
     result = loopify(motion, start=start, end=end, cycles=opts["cycles"],
                      in_place=opts["in_place"], smooth_seam=opts["seam"] == "c1")
-    save(result.motion, dst, fmt)
-    report = dict(result.report, output=dst)
     if opts["plot"]:
         from mocapgeo.plot.loop import plot_loop
 
@@ -94,7 +92,8 @@ def process(src: str, opts: dict) -> dict:
 
         label = "stdin" if src == "-" else os.path.splitext(os.path.basename(src))[0]
         write(loop_page(motion, result, label), opts["html"])
-    return report
+    save(result.motion, dst, fmt)     # last: a plot or page that fails leaves no loop behind
+    return dict(result.report, output=dst)
 
 
 def _process_entry(args):
@@ -159,6 +158,8 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
 
         if importlib.util.find_spec("matplotlib") is None:
             raise click.UsageError("--plot needs matplotlib (pip install 'mocapgeo[plot]')")
+    if report_path and report_path != "-":
+        _check_writable(report_path, "--report")
     base = {"asf": asf, "fmt": fmt, "start": start, "end": end, "cycles": cycles,
             "in_place": in_place, "seam": seam}
     tasks = [(p, dict(base, dst=output_path(p, output, fmt, several),
@@ -201,6 +202,18 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
             rep.note(f"mocapgeo: {len(rep.failures)} of {len(paths)} inputs failed")
         return 1
     return 0
+
+
+def _check_writable(path: str, option: str) -> None:
+    """Refuse, before any loop is written, an output whose folder is missing or read-only
+    (all or nothing: a report that cannot be written leaves no loop behind)."""
+    folder = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise MocapError(f"{option}: is a folder, not a file", path)
+    if not os.path.isdir(folder):
+        raise MocapError(f"{option}: no such folder {folder}", path)
+    if not os.access(folder, os.W_OK):
+        raise MocapError(f"{option}: the folder {folder} is not writable", path)
 
 
 def _summary(rep, src: str, r: dict, table: bool) -> None:

@@ -50,6 +50,8 @@ BONE_KEYS = ("id", "name", "direction", "length", "axis", "dof", "limits", "body
              "cofmass")
 REQUIRED_BONE_KEYS = ("id", "name", "direction", "length", "axis")
 ROOT_NAME = "root"
+#: an ``angle rad`` value beyond a full turn (plus rounding) looks like degrees
+FULL_TURN_RAD = 2 * np.pi + 1e-6
 
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
 _INFINITY = re.compile(r"[+-]?inf\Z", re.IGNORECASE)
@@ -90,8 +92,33 @@ def rotation(order: str, angles, angle_unit: str) -> np.ndarray:
 
 # -- reading ------------------------------------------------------------------------------------
 def read_asf(text: str, path: str | None = None) -> Skeleton:
-    """Parse ASF ``text`` (LF or CRLF) into a :class:`Skeleton`; MocapError on any defect."""
-    return skeleton_from_meta(parse_asf(text, path), path)
+    """Parse ASF ``text`` (LF or CRLF) into a :class:`Skeleton`; MocapError on any defect.
+
+    A file in ``angle rad`` whose bone axes or limits go beyond a full turn (values that look
+    like degrees) is read as it says, with a :class:`mocapgeo.errors.MocapWarning`.
+    """
+    meta = parse_asf(text, path)
+    _warn_degree_like_radians(meta, path)
+    return skeleton_from_meta(meta, path)
+
+
+def _warn_degree_like_radians(meta: dict, path) -> None:
+    if meta["asf_units"]["angle"] != "rad":
+        return
+    values = [abs(v) for b in meta["bones"] for v in b["axis"]]
+    values += [abs(v) for b in meta["bones"] for pair in b.get("limits", ()) for v in pair
+               if np.isfinite(v)]
+    values += [abs(v) for v in meta["root"]["orientation"]]
+    top = max(values, default=0.0)
+    if top > FULL_TURN_RAD:
+        import warnings
+
+        from mocapgeo.errors import MocapWarning
+
+        where = f"{path}: " if path else ""
+        warnings.warn(MocapWarning(f"{where}the units say 'angle rad' but axes or limits reach "
+                                   f"{top:g}, beyond a full turn: are they degrees?"),
+                      stacklevel=3)
 
 
 def parse_asf(text: str, path: str | None = None) -> dict:

@@ -28,6 +28,9 @@ METHODS = ("average", "complete", "single", "ward")
 
 #: largest |D - D^T| and |diag D| accepted, relative to the largest entry
 SYMMETRY_TOLERANCE = 1e-9
+#: distances above this (about the square root of the largest float) are divided by the
+#: largest one for the linkage and the correlation, which square them
+LARGE_DISTANCE = 1e150
 
 
 def check_matrix(D, names: Sequence[str] | None = None) -> np.ndarray:
@@ -54,7 +57,7 @@ def check_matrix(D, names: Sequence[str] | None = None) -> np.ndarray:
         raise ValueError("the distance matrix is not symmetric")
     if np.max(np.abs(np.diag(D))) > SYMMETRY_TOLERANCE * scale:
         raise ValueError("the distance matrix has a non-zero diagonal")
-    D = (D + D.T) / 2.0
+    D = D / 2.0 + D.T / 2.0           # the mean of the two, without overflow near 1e308
     np.fill_diagonal(D, 0.0)
     return D
 
@@ -71,7 +74,25 @@ def linkage(D, method: str = "average") -> np.ndarray:
 
     if method not in METHODS:
         raise ValueError(f"unknown linkage method {method!r} (known: {', '.join(METHODS)})")
-    return _linkage(condensed(check_matrix(D)), method=method)
+    d = condensed(check_matrix(D))
+    scale = _scale(d)
+    Z = _linkage(d / scale if scale != 1.0 else d, method=method)
+    if scale != 1.0:
+        Z[:, 2] *= scale
+        if not np.all(np.isfinite(Z[:, 2])):
+            raise ValueError(f"the {method} tree's heights overflow a float (distances near "
+                             f"{float(d.max()):.3g})")
+    return Z
+
+
+def _scale(d: np.ndarray) -> float:
+    """1, or the power of two at or below the largest distance when they are so large that squaring
+    them (ward, the correlation) would overflow: the linkages here are the same for distances
+    divided by it, and dividing by a power of two is exact."""
+    import math
+
+    top = float(d.max(initial=0.0))
+    return math.ldexp(1.0, math.frexp(top)[1] - 1) if top > LARGE_DISTANCE else 1.0
 
 
 def _renumber(raw: np.ndarray) -> np.ndarray:
@@ -144,6 +165,11 @@ def cophenetic_correlation(Z: np.ndarray, D) -> float | None:
     tree_d = cophenet(Z)
     if np.ptp(d) == 0.0 or np.ptp(tree_d) == 0.0:
         return None
+    scale = _scale(d)                  # a correlation does not change with the scale
+    if scale != 1.0:
+        Z = Z.copy()
+        Z[:, 2] /= scale
+        d = d / scale
     return float(cophenet(Z, d)[0])
 
 
