@@ -119,15 +119,18 @@ def euler_angles(rot: Rotation, order: str) -> np.ndarray:
     return np.unwrap(_wrap(one), axis=0)
 
 
-def synthetic_end_site(skeleton: Skeleton, joint: int) -> np.ndarray:
+def synthetic_end_site(skeleton: Skeleton, joint: int, height: float | None = None
+                       ) -> np.ndarray:
     """(3,) End Site for a leaf that has none: its incoming bone continued (same vector).
 
-    A leaf whose offset is zero gets ``END_SITE_FRACTION`` of the skeleton height along +y.
+    A leaf whose offset is zero gets ``END_SITE_FRACTION`` of the skeleton height along +y
+    (``height``: that height if known, so that many leaves cost one forward kinematics).
     """
     off = skeleton.joints[joint].offset
     if np.any(off != 0):
         return np.array(off)
-    height = skeleton_height(skeleton) or 1.0
+    if height is None:
+        height = skeleton_height(skeleton) or 1.0
     return np.array([0.0, END_SITE_FRACTION * height, 0.0])
 
 
@@ -181,6 +184,7 @@ def is_normalised(skeleton: Skeleton) -> bool:
         return False
     if depth_first(skeleton) != list(range(len(skeleton.joints))):
         return False
+    has_children = {j.parent for j in skeleton.joints}
     for i, j in enumerate(skeleton.joints):
         kinds = [(skeleton.channels[c].kind, skeleton.channels[c].axis) for c in j.channels]
         rot = kinds[-3:]
@@ -192,7 +196,7 @@ def is_normalised(skeleton: Skeleton) -> bool:
                 return False
         elif len(kinds) != 3 or i == 0:
             return False
-        if j.end_site is None and not skeleton.children(i):
+        if j.end_site is None and i not in has_children:
             return False
     return True
 
@@ -212,6 +216,8 @@ def to_bvh(motion: Motion) -> Motion:
     columns: list[np.ndarray] = []
     order = depth_first(sk)
     new_index = {old: new for new, old in enumerate(order)}
+    has_children = {j.parent for j in sk.joints}
+    height = None                      # the skeleton's, found once if a leaf needs it
     for n, i in enumerate(order):
         j = sk.joints[i]
         pos = {sk.channels[c].axis: motion.frames[:, c] for c in j.channels
@@ -236,8 +242,10 @@ def to_bvh(motion: Motion) -> Motion:
             channels.append(Channel(n, "rotation", a.lower()))
         columns.append(rot)
         end = j.end_site
-        if end is None and not sk.children(i):
-            end = synthetic_end_site(sk, i)
+        if end is None and i not in has_children:
+            if height is None and not np.any(j.offset):
+                height = skeleton_height(sk) or 1.0
+            end = synthetic_end_site(sk, i, height=height)
         parent = -1 if j.parent < 0 else new_index[j.parent]
         joints.append(Joint(j.name, parent, offset, tuple(idx), seq, end_site=end))
     skeleton = Skeleton(tuple(joints), tuple(channels), angle_unit="deg", source_format="bvh",

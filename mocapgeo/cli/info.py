@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import click
 
-from mocapgeo.errors import MocapError, printable
-
 from mocapgeo.cli.common import (
     asf_option,
     expand_inputs,
@@ -14,6 +12,7 @@ from mocapgeo.cli.common import (
     run_batch,
     verbosity_options,
 )
+from mocapgeo.errors import MocapError, printable
 
 
 def describe(motion, path: str, skeleton_path: str | None) -> dict:

@@ -23,7 +23,6 @@ import csv
 import io
 import json
 import os
-import sys
 from dataclasses import dataclass, field
 
 import numpy as np

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import logging
 import math
 import re
 import time
@@ -59,6 +60,10 @@ WORKER_TIMEOUT = 60.0
 LOCAL = "local"
 #: what a scheduler address looks like: tcp://host:port, tls://..., or host:port
 ADDRESS = re.compile(r"^(?:[a-z][a-z0-9+.-]*://\S+|[\w.\-]+:\d+|\[[0-9a-fA-F:]+\]:\d+)$")
+#: the level below which a LocalCluster's own log lines are not shown: its shutdown logs
+#: warnings and tracebacks (workers killed, comms closed) that say nothing about the result,
+#: and every failure of a block comes back as a result
+SHUTDOWN_LOG_LEVEL = logging.CRITICAL
 #: the only interface a LocalCluster listens on
 LOOPBACK = "127.0.0.1"
 
@@ -99,7 +104,8 @@ def connect(scheduler: str, jobs: int = 1):
                 warnings.filterwarnings("ignore", message="Port .* is already in use")
                 cluster = stack.enter_context(distributed.LocalCluster(
                     n_workers=max(1, int(jobs)), threads_per_worker=1, processes=True,
-                    host=LOOPBACK, scheduler_port=0, dashboard_address=None))
+                    host=LOOPBACK, scheduler_port=0, dashboard_address=None,
+                    silence_logs=SHUTDOWN_LOG_LEVEL))
             address = cluster.scheduler_address
         else:
             address = scheduler

@@ -522,8 +522,14 @@ def load_index(path: str) -> CurveSet:
 
 
 def _check_compression(fh, path: str) -> None:
-    """Refuse an index whose curves would inflate far beyond real curves (``fh`` rewound)."""
-    with zipfile.ZipFile(fh) as zf:
+    """Refuse an index whose curves would inflate far beyond real curves (``fh`` rewound;
+    a file that is no zip is left to :func:`numpy.load` to refuse)."""
+    try:
+        zf = zipfile.ZipFile(fh)
+    except zipfile.BadZipFile:
+        fh.seek(0)
+        return
+    with zf:
         for info in zf.infolist():
             if info.filename == "curves.npy" and info.file_size > MAX_CURVES_COMPRESSION * max(
                     info.compress_size, 1):

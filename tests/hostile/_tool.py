@@ -46,7 +46,7 @@ def run(*args, cwd=None, stdin=None, stdout=subprocess.PIPE, memory=MEMORY_BYTES
     """``mocapgeo *args`` within the bounds; stdout/stderr as bytes."""
     return subprocess.run([sys.executable, "-m", "mocapgeo", *map(str, args)], cwd=cwd,
                           stdin=stdin, stdout=stdout, stderr=subprocess.PIPE, input=input_bytes,
-                          env=env(), timeout=WALL_SECONDS,
+                          env=env(), timeout=WALL_SECONDS, check=False,
                           preexec_fn=limits(memory, cpu, file_size))
 
 

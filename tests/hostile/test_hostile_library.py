@@ -37,19 +37,20 @@ def _cache_path(folder) -> str:
 def _two_frames(src, dst) -> None:
     """The AMC ``src`` cut to its first two frames, written to ``dst``."""
     out, frames = [], 0
-    for line in open(src, encoding="utf-8"):
+    for line in src.read_text().splitlines(keepends=True):
         if line.strip().isdigit():
             frames += 1
             if frames > 2:
                 break
         out.append(line)
-    open(dst, "w", encoding="utf-8").writelines(out)
+    dst.write_text("".join(out))
 
 
 # -- matrices ------------------------------------------------------------------------------------
 
 def _json_matrix(path, cell: str, names=("a", "b")) -> None:
-    path.write_text('{"names": ["a", "b"], "matrix": [[0, %s], [%s, 0]]}' % (cell, cell))
+    path.write_text(f'{{"names": {list(names)!r}, "matrix": [[0, {cell}], [{cell}, 0]]}}'
+                    .replace("'", '"'))
 
 
 @pytest.mark.parametrize("digits", [400, 5001])
@@ -155,7 +156,8 @@ def test_a_full_cache_disk_keeps_the_finished_matrix(lib):
     plain = run("distance", *ARGS, *TAKES, cwd=lib, cpu=60)
     path = _cache_path(lib / "cache")
     rec = {"a": "x", "b": "y", "d": 1.0, "sum": entry_check("x", "y", 1.0)}
-    open(path, "w").write((json.dumps(rec) + "\n") * 100)
+    with open(path, "w") as fh:
+        fh.write((json.dumps(rec) + "\n") * 100)
     size = os.path.getsize(path)
     r = run("distance", *ARGS, *TAKES, "--cache", "cache", "-o", "-", cwd=lib, cpu=60,
             file_size=size)
