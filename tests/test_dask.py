@@ -166,6 +166,7 @@ def test_cli_local_cluster_writes_the_local_bytes(tmp_path):
     out = tmp_path / "m.csv"
     on = run("--scheduler", "local", "-j", "2", "-o", str(out))
     assert on.returncode == 0, on.stderr
+    assert "Traceback" not in on.stderr and "distributed." not in on.stderr   # quiet shutdown
     assert out.read_text() == local.stdout
     bad = run("--scheduler", "nowhere")
     assert bad.returncode == 2 and "--scheduler" in bad.stderr
