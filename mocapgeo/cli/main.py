@@ -113,11 +113,13 @@ def _interruption(exc: BaseException) -> KeyboardInterrupt | None:
 def main(argv=None):
     """Entry point: runs the group, turns MocapError into one line and exit status 1."""
     import signal
+    import threading
 
     from mocapgeo.errors import printable
 
     debug = "--debug" in (sys.argv[1:] if argv is None else argv)
-    signal.signal(signal.SIGTERM, _raise_terminated)
+    if threading.current_thread() is threading.main_thread():   # signals reach it only
+        signal.signal(signal.SIGTERM, _raise_terminated)
     _show_mocap_warnings()
     try:
         rv = cli.main(args=argv, prog_name="mocapgeo", standalone_mode=False)
