@@ -186,8 +186,15 @@ def index(inputs, samples, channels, root_weight, heading_weight, route_weight, 
                           reuse=old)
     from mocapgeo.library import search
 
+    from mocapgeo.library.distance import prepared_set
+
     stored = search.load_shape_norms(output) if old is not None else {}
-    dataset.save_index(cs, output, shape_norms=search.norms_for(cs, stored))
+    try:
+        norms = search.norms_for(cs, stored)
+    except dataset.CurveError:        # a take with no shape curve: named, then left out
+        cs, _ = prepared_set(cs, "shape", rep.error if keep_going else None)
+        norms = search.norms_for(cs, stored)
+    dataset.save_index(cs, output, shape_norms=norms)
     reused = 0 if old is None else len(set(old.keys) & set(cs.keys))
     rep.note(f"indexed {len(cs)} motions ({reused} reused, {len(cs) - reused} read) -> {output}")
     if rep.failures:

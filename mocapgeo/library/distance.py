@@ -328,8 +328,8 @@ def distance_matrix(inputs, opts: DistanceOptions | None = None, jobs: int = 1, 
     from mocapgeo.io.matrix import DistanceMatrix
 
     opts = opts or DistanceOptions()
-    cs, prepared = _prepared_set(gather(inputs, opts.curve, asf=asf, on_error=on_error),
-                                 opts, on_error)
+    cs, prepared = prepared_set(gather(inputs, opts.curve, asf=asf, on_error=on_error),
+                                opts.metric, on_error)
     n = len(cs)
     cache = _open_cache(cache, opts)
     iu, ju = np.triu_indices(n, 1)
@@ -363,7 +363,7 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
     opts = opts or DistanceOptions()
     from mocapgeo.library.dataset import is_index, load_set
 
-    p, _ = _prepared_set(load_set([probe], opts.curve, asf=asf), opts, None)
+    p, _ = prepared_set(load_set([probe], opts.curve, asf=asf), opts.metric, None)
     db = gather(inputs, opts.curve, asf=asf, on_error=on_error)
     keep = [i for i, key in enumerate(db.keys) if key != p.keys[0]]
     if not keep:
@@ -386,14 +386,14 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
         try:
             found = pruned_search(db)
         except CurveError:            # a take with no shape curve: named, then left out
-            found = pruned_search(_prepared_set(db, opts, on_error)[0])
+            found = pruned_search(prepared_set(db, opts.metric, on_error)[0])
         if progress:
             progress(found.computed, found.computed)
         if note:
             note(f"computed {found.computed} of {found.candidates} distances (the lower bound"
                  f" pruned {100 * found.pruned:.0f} %)")
         return p.names[0], found.names, found.distances
-    cs, prepared = _prepared_set(CurveSet.concat([p, db]), opts, on_error)
+    cs, prepared = prepared_set(CurveSet.concat([p, db]), opts.metric, on_error)
     db = cs.subset(range(1, len(cs)))
     failures = _Failures(on_failure)
     values = compute_pairs(cs, [(0, j) for j in range(1, len(cs))], opts, jobs=jobs,
@@ -447,9 +447,9 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
     return cs.subset(order)
 
 
-def _prepared_set(cs: CurveSet, opts: DistanceOptions,
-                  on_error: Callable[[MocapError], None] | None):
-    """(cs, its prepared curves) without the motions whose curve cannot be prepared.
+def prepared_set(cs: CurveSet, metric: str, on_error: Callable[[MocapError], None] | None):
+    """(cs, its prepared curves for ``metric``) without the motions whose curve cannot be
+    prepared.
 
     Each such motion is a MocapError naming its file (a take of two frames, NaN curves in an
     index): raised at once without ``on_error``, else handed to it and the motion left out.
@@ -457,10 +457,10 @@ def _prepared_set(cs: CurveSet, opts: DistanceOptions,
     from mocapgeo.library.dataset import CurveError, prepare
 
     try:
-        return cs, prepare(cs.curves, opts.metric, cs.options.route_weight)
+        return cs, prepare(cs.curves, metric, cs.options.route_weight)
     except CurveError as e:
         bad = dict(e.bad)
-    errors = [MocapError(f"no {opts.metric} curve can be made of it: {why}", cs.paths[i])
+    errors = [MocapError(f"no {metric} curve can be made of it: {why}", cs.paths[i])
               for i, why in bad.items()]
     if on_error is None:
         raise errors[0]
@@ -470,7 +470,7 @@ def _prepared_set(cs: CurveSet, opts: DistanceOptions,
     if not keep:
         raise MocapError("no motion could be read")
     cs = cs.subset(keep)
-    return cs, prepare(cs.curves, opts.metric, cs.options.route_weight)
+    return cs, prepare(cs.curves, metric, cs.options.route_weight)
 
 
 def _open_cache(cache, opts: DistanceOptions):

@@ -234,3 +234,19 @@ def test_loopify_with_an_unwritable_report_leaves_no_loop(lib):
             cwd=lib, cpu=60)
     assert_refused(r, ["report.json"])
     assert state(lib) == before
+
+
+def test_a_two_frame_take_is_named_by_index_and_query(lib):
+    _two_frames(lib / "16_15.amc", lib / "16_99.amc")
+    takes = [*TAKES, "16_99.amc"]
+    line = assert_refused_cleanly(lib, ["index", "-M", "20", *takes, "-o", "db.npz"],
+                                  ["16_99.amc"])
+    assert "curve 3" not in line
+    r = run("index", "-M", "20", *takes, "-o", "db.npz", "--keep-going", cwd=lib, cpu=60)
+    assert r.returncode == 1 and "16_99.amc" in r.stderr.decode()
+    assert len(dataset.load_index(str(lib / "db.npz"))) == 3
+    r = run("distance", "-M", "20", "--query", "16_01.amc", "-k", "1", "16_15.amc",
+            "16_35.amc", "16_99.amc", "--keep-going", cwd=lib, cpu=60)
+    err = r.stderr.decode()
+    assert r.returncode == 1 and "16_99.amc" in err and "Traceback" not in err
+    assert r.stdout.count(b"\n") == 2                      # header and one neighbour
