@@ -176,3 +176,13 @@ def test_a_10000_bone_chain_is_read_within_the_bounds(tmp_path):
     r = run("info", "--json", "chain_01.amc", "--asf", "chain.asf", cwd=tmp_path)
     assert r.returncode == 0, r.stderr.decode()[-2000:]
     assert json.loads(r.stdout)[0]["n_joints"] == n + 1
+
+
+def test_degree_values_under_angle_rad_are_read_with_a_warning(lib):
+    asf = (lib / "16.asf").read_text()
+    (lib / "16.asf").write_text(_replace_once(asf, "angle deg", "angle rad"))
+    r = run("info", "16_15.amc", cwd=lib)
+    err = r.stderr.decode()
+    assert r.returncode == 0 and "Traceback" not in err
+    (line,) = err.strip().splitlines()
+    assert line.startswith("mocapgeo: warning: ") and "16.asf" in line and "degrees" in line
