@@ -4,8 +4,9 @@ Measured in this run, on the sample walk ``16_15.amc`` (38 points) and a 60-poin
 (its FK points plus 22 bone midpoints, what a 60-joint skeleton draws):
 
 - the size of the page of one 500-frame take, and of the renderer alone (script, style, shell);
-- one full scene draw (grid, shadows, bones, joints, labels) at 1280 x 800: 5 clips of 60
-  points against 1 clip of 38 (the baseline), the best of a few batches' means;
+- one full scene draw (grid, shadows, bones, joints, labels, the controls' text) at
+  1280 x 800, read back so that it is rasterized: 5 clips of 60 points against 1 clip of 38
+  (the baseline), the best of a few batches' means;
 - frames drawn per second while playing 5 clips of 60 points (the browser's frame clock);
 - opening a 10,000-frame take: the script's time from start to the first frame drawn, and
   the page's load event, against a 500-frame take (the baseline), best of a few openings.
@@ -90,10 +91,16 @@ def main(argv=None) -> int:
                 "const n = performance.getEntriesByType('navigation')[0];"
                 "return [window.mocapgeo.startupMs, n.loadEventEnd];")
 
+        # each draw is read back (one pixel), so that the canvas is rasterized, not only
+        # recorded: the time of what a frame costs on screen
+        draws = (f"const g = document.getElementById('scene').getContext('2d'), t0 = "
+                 f"performance.now(); for (let i = 0; i < {DRAWS}; i++) {{ "
+                 f"window.mocapgeo.seek(0, (i * 7) % window.mocapgeo.clips[0].frames); "
+                 f"g.getImageData(0, 0, 1, 1); }} return (performance.now() - t0) / {DRAWS};")
+
         def draw_ms():
-            d.execute_script(f"window.mocapgeo.bench({DRAWS})")  # warm-up
-            return min(d.execute_script(f"return window.mocapgeo.bench({DRAWS})")
-                       for _ in range(BATCHES))
+            d.execute_script(draws)  # warm-up
+            return min(d.execute_script(draws) for _ in range(BATCHES))
 
         def open_best(name, clips):
             runs = [open_page(name, clips) for _ in range(OPENINGS)]
