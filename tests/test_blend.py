@@ -9,15 +9,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from mocapgeo.errors import MocapError
-from mocapgeo.manifold import closed as cc
-from mocapgeo.manifold import curves, sphere
 from mocapgeo.blending import blend as bl
-from mocapgeo.blending import quality
 from mocapgeo.blending import mean as mn
-from mocapgeo.blending import rootblend
+from mocapgeo.blending import quality, rootblend
 from mocapgeo.body.kinematics import local_rotations, world_positions
 from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
+from mocapgeo.errors import MocapError
+from mocapgeo.manifold import closed as closed_curves
+from mocapgeo.manifold import curves, sphere
 
 
 def _load(name, folder=SAMPLES):
@@ -38,7 +37,7 @@ def run():
 
 @pytest.fixture(scope="module")
 def shape_clips(walk, run):
-    return bl.prepare(walk, run, "shape")
+    return bl.cut_clips(walk, run, "shape")
 
 
 def _chain(euler="xyz", unit="deg") -> Skeleton:
@@ -74,7 +73,7 @@ def _synthetic(skel: Skeleton, frames: int, speed: float, turn: float, phase: fl
        frames=st.integers(5, 80), euler=st.sampled_from(["xyz", "ZXY", "zyx", "YXZ"]))
 def test_root_split_and_rebuild_round_trip(speed, turn, phase, frames, euler):
     m = _synthetic(_chain(euler), frames, speed, turn, phase)
-    tr = rootblend.split_root(m)
+    tr = rootblend.root_track(m)
     planar = rootblend.integrate_path(tr.start, tr.frame, tr.path)
     _, pos_cols = rootblend.root_columns(m)
     assert np.allclose(planar, m.frames[:, pos_cols][:, [0, 2]], atol=1e-9)
@@ -91,7 +90,7 @@ def test_root_split_and_rebuild_round_trip(speed, turn, phase, frames, euler):
 
 def test_heading_is_the_twist_about_up():
     m = _synthetic(_chain("xyz"), 30, 10, 1.0, 0.0)
-    tr = rootblend.split_root(m)
+    tr = rootblend.root_track(m)
     # the tilt holds no rotation about y: its twist is zero
     c = Rotation.from_euler("xyz", tr.tilt)
     q = c.as_quat()
@@ -143,7 +142,7 @@ def test_travel_heading_keeps_turns_and_drops_the_gait_yaw():
 
 def test_cycle_track_extends_with_drift():
     m = _synthetic(_chain(), 61, 20, 0.5, 0.0)
-    tr = rootblend.split_root(m, closed=True)
+    tr = rootblend.root_track(m, closed=True)
     psi1, frame1, path1 = tr.at(np.array([1.25]))
     psi0, frame0, path0 = tr.at(np.array([0.25]))
     assert np.isclose(psi1[0] - psi0[0], tr.psi[-1] - tr.psi[0])
@@ -191,7 +190,7 @@ def test_curve_ends_exact_and_distance_linear(walk, run, shape_clips, space):
     assert np.allclose(along, np.arange(k + 1) / k, atol=1e-3)
     for s in s_values:
         q = bl.point_on_path(g.path, s, True)
-        assert np.linalg.norm(cc.residual(q)) < 1e-10
+        assert np.linalg.norm(closed_curves.residual(q)) < 1e-10
 
 
 @pytest.mark.parametrize("space", ["closed", "shape"])
@@ -276,7 +275,7 @@ def test_shape_blend_skates_no_more_than_the_inputs(shape_clips):
     worst = max(quality.foot_skating(ca.motion), quality.foot_skating(cb.motion))
     res = bl.blend_clips(ca, cb, [0.25, 0.5, 0.75], space="shape")
     geo_sk = [quality.foot_skating(m) for m in res.motions]
-    # (on this pair the plain linear blend skates about as little: see docs/sections/blend.md)
+    # (on this pair the plain linear blend skates about as little: README.md, "mocapgeo blend")
     assert max(geo_sk) <= 1.1 * worst
     # smoothness that does not reward moving less: within 1.1 x the rougher input (0.76 here)
     qa, qb = quality.quality(ca.motion), quality.quality(cb.motion)
@@ -291,10 +290,10 @@ def test_shape_blend_skates_no_more_than_the_inputs(shape_clips):
 def test_shared_walk_run_pair_skating():
     a = _load("16_21.amc", SUBJECT16)
     b = _load("16_45.amc", SUBJECT16)
-    ca, cb, _ = bl.prepare(a, b, "shape")
+    ca, cb, _ = bl.cut_clips(a, b, "shape")
     worst = max(quality.foot_skating(ca.motion), quality.foot_skating(cb.motion))
     res = bl.blend_clips(ca, cb, [0.5], space="shape")
-    lin = bl.blend_clips(ca, cb, [0.5], space="shape", linear=True)
+    lin = bl.blend_clips(ca, cb, [0.5], space="shape", method="linear")
     sk = quality.foot_skating(res.motions[0])
     assert sk <= 1.1 * worst
     assert sk < quality.foot_skating(lin.motions[0])
@@ -373,10 +372,10 @@ def test_geodesic_adds_no_high_frequencies(shape_clips):
     # jerk above 8 Hz is no larger (it was 1.30-1.35x without the detail split)
     ca, cb, _ = shape_clips
     g = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5])
-    gl = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5], linear="aligned")
+    gl = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5], method="linear-aligned")
     geo = _at_clock(g, ca, cb, 0.5)[0]
     ft, sk = ca.motion.frame_time, ca.motion.skeleton
-    lin = bl.to_motion(bl.blend_curve(gl, 0.5, True), gl, ca, cb, (0.5, 0.5), ft, sk,
+    lin = bl.to_motion(bl.blend_curve(gl, 0.5, method="linear-aligned"), gl, ca, cb, (0.5, 0.5), ft, sk,
                        geo.n_frames, "l")[0]
     edges = (0.0, 8.0, 16.0, 1e9)
     bands = [quality.jerk_bands(world_positions(m, end_sites=False), ft, edges)
@@ -392,7 +391,7 @@ def _check_clock_adds_little_jerk(ca, cb):
     # each input played at the blend's clock (its warp's speed changes) against itself at
     # its own pace, at s = 0.5: with the warp smoothed over 3 % of the cycle (before session
     # 3) the clock made them 1.24-2.0x as jerky per unit of movement (DJ) and 1.4-2.4x in
-    # smooth jerk; smoothed over WARP_SMOOTHING at most 1.06x and 1.13x
+    # smooth jerk; smoothed over BlendOptions.warp_smoothing at most 1.06x and 1.13x
     g = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5])
     ft, sk = ca.motion.frame_time, ca.motion.skeleton
     n = bl.output_frames(0.5 * (ca.duration + cb.duration), ft, True)
@@ -414,7 +413,7 @@ def test_blend_clock_adds_little_jerk(shape_clips):
 @needs_shared
 def test_shared_blend_clock_adds_little_jerk():
     a, b = (_load(f"{name}.amc", SUBJECT16) for name in ("16_22", "16_46"))
-    ca, cb, _ = bl.prepare(a, b, "shape")
+    ca, cb, _ = bl.cut_clips(a, b, "shape")
     _check_clock_adds_little_jerk(ca, cb)
 
 
@@ -425,7 +424,7 @@ def _departure_and_measures(ca, cb, s_values):
     import dataclasses
 
     g = bl.geometry(ca, cb, "shape", ca.n_frames, s_values)
-    gl = bl.geometry(ca, cb, "shape", ca.n_frames, s_values, linear="aligned")
+    gl = bl.geometry(ca, cb, "shape", ca.n_frames, s_values, method="linear-aligned")
     ft, sk = ca.motion.frame_time, ca.motion.skeleton
     out = []
     for gg in (g, dataclasses.replace(g, durations=(0.0, 0.0))):
@@ -437,9 +436,9 @@ def _departure_and_measures(ca, cb, s_values):
             power = np.abs(np.fft.rfft(d, axis=0)) ** 2
             high = power[np.fft.rfftfreq(len(d), dur / len(d)) > 16].sum() / power.sum()
             n = bl.output_frames(dur, ft, True)
-            geo, lin = (quality.quality(bl.to_motion(bl.blend_curve(x, s, x is gl), x, ca, cb,
-                                                     (1 - s, s), ft, sk, n, "x")[0])
-                        for x in (gg, gl))
+            geo, lin = (quality.quality(bl.to_motion(bl.blend_curve(x, s, method=meth), x, ca,
+                                                     cb, (1 - s, s), ft, sk, n, "x")[0])
+                        for x, meth in ((gg, "geodesic"), (gl, "linear-aligned")))
             rows.append((high, geo, lin))
         out.append(rows)
     return out
@@ -466,7 +465,7 @@ def test_geodesic_departs_from_the_linear_mix_only_in_the_movement_band(shape_cl
 @pytest.mark.parametrize("pair", [("16_22", "16_46"), ("16_32", "16_46")])
 def test_shared_geodesic_departs_only_in_the_movement_band(pair):
     a, b = (_load(f"{name}.amc", SUBJECT16) for name in pair)
-    ca, cb, _ = bl.prepare(a, b, "shape")
+    ca, cb, _ = bl.cut_clips(a, b, "shape")
     _check_band_limit(ca, cb)
 
 
@@ -475,12 +474,12 @@ def test_linear_blend_of_a_take_with_itself_shifted_is_a_low_pass(walk):
     # 5 %), the linear blend averages the two phases, a two-tap low-pass, and so scores 0.64x
     # the raw and the dimensionless jerk: less jerk than the linear blend is no test of a
     # blend that keeps its inputs' movement
-    _, _, cut = bl.prepare(walk, walk, "shape", cycles=(1, 1))
+    _, _, cut = bl.cut_clips(walk, walk, "shape", cycles=(1, 1))
     w0, w1 = cut["a"]["window"]
-    ca, cb, _ = bl.prepare(walk, walk, "shape", windows=((w0, w1), (w0 + 5, w1 + 5)))
+    ca, cb, _ = bl.cut_clips(walk, walk, "shape", windows=((w0, w1), (w0 + 5, w1 + 5)))
     qa = quality.quality(ca.motion.with_frames(ca.motion.frames[:ca.n_frames]))
     geo = quality.quality(bl.blend_clips(ca, cb, [0.5], space="shape").motions[0])
-    lin = quality.quality(bl.blend_clips(ca, cb, [0.5], space="shape", linear=True).motions[0])
+    lin = quality.quality(bl.blend_clips(ca, cb, [0.5], space="shape", method="linear").motions[0])
     for key in ("jerk_smooth", "jerk_dimless"):
         assert abs(geo[key] / qa[key] - 1.0) < 0.05, key
         assert lin[key] < 0.8 * qa[key], key
@@ -595,11 +594,11 @@ def test_open_mean_is_closer_than_any_member(walk, run):
     m = 80
     res = mn.mean_motion(motions, space="open", samples=m)
     qs = _open_curves(motions, m)
-    cost_mean = sum(d ** 2 for d in res.report["distances"])
+    cost_mean = sum(d ** 2 for d in res.report.distances)
     for qi in qs:
         cost_i = sum(float(sphere.distance(qi, qj)) ** 2 for qj in qs)
         assert cost_mean < cost_i
-    assert res.report["costs"] == sorted(res.report["costs"], reverse=True)
+    assert res.report.costs == sorted(res.report.costs, reverse=True)
     assert res.motion.n_frames > 2
 
 
@@ -663,14 +662,14 @@ def test_closed_mean_is_closer_than_any_member(walk, run):
     res = mn.mean_motion(motions, space="closed", samples=m)
     clips, _ = mn.clips_for(motions, "closed")
     c0 = bl.resample_clip(clips[0], m)
-    qs = [cc.project(curves.to_srv(bl.match_turns(bl.resample_clip(c, m), c0,
+    qs = [closed_curves.project(curves.to_srv(bl.match_turns(bl.resample_clip(c, m), c0,
                                                    c0.shape[1] - 1), True).q) for c in clips]
-    cost_mean = sum(d ** 2 for d in res.report["distances"])
+    cost_mean = sum(d ** 2 for d in res.report.distances)
     for i, qi in enumerate(qs):
         cost_i = sum(geodesic.path_straighten(qi, qj).length ** 2
                      for j, qj in enumerate(qs) if j != i)
         assert cost_mean < cost_i
-    assert res.report["converged"]
+    assert res.report.converged
 
 
 def test_cycle_counts_matched(shape_clips):
@@ -718,7 +717,7 @@ def test_a_double_period_walk_matches_a_short_run_played_twice():
     Matched 1:1 the blend warped two strides onto one and skated 1.09x the worse input."""
     a = _load("16_26.amc", SUBJECT16)
     b = _load("16_39.amc", SUBJECT16)
-    ca, cb, cut = bl.prepare(a, b, "shape")
+    ca, cb, cut = bl.cut_clips(a, b, "shape")
     assert (cut["a"]["cycles"], cut["b"]["cycles"], cut["b"]["repeats"]) == (1, 2, 2)
     worse = max(quality.foot_skating(c.motion.with_frames(c.motion.frames[:c.n_frames]))
                 for c in (ca, cb))
@@ -730,5 +729,19 @@ def test_a_double_period_walk_matches_a_short_run_played_twice():
 def test_two_run_cycles_match_a_double_period_walk():
     a = _load("16_24.amc", SUBJECT16)     # its detected period holds two gait cycles
     b = _load("16_37.amc", SUBJECT16)
-    _, _, cut = bl.prepare(a, b, "shape")
+    _, _, cut = bl.cut_clips(a, b, "shape")
     assert (cut["a"]["cycles"], cut["b"]["cycles"]) == (1, 2)
+
+
+@settings(deadline=None, max_examples=40)
+@given(st.integers(1, 9), st.sampled_from([4, 8, 16]), st.integers(0, 4))
+def test_path_segments_follow_the_options(num, base, extra):
+    """Every asked s falls on a path point when the options' grid allows it, else the
+    options' default number of segments is used."""
+    options = bl.BlendOptions(path_segments=base, max_path_segments=base + extra * base // 2)
+    s_values = [num / 10]
+    k = bl.path_segments(s_values, options)
+    grid = range(base, options.max_path_segments + 1, base // 2)
+    fits = [g for g in grid if abs(num / 10 * g - round(num / 10 * g)) < 1e-9]
+    assert k == (fits[0] if fits else base)
+    assert bl.path_segments(s_values) == bl.path_segments(s_values, bl.BlendOptions())
