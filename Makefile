@@ -24,7 +24,7 @@ demo: venv
 	$(BIN)/mocapgeo distance $(SAMPLES)/*.amc --metric shape -o - | $(BIN)/mocapgeo cluster - -k 2
 
 test: venv
-	$(BIN)/python -m pytest -q -p no:cacheprovider tests
+	$(BIN)/pytest -q -rs -p no:cacheprovider tests
 
 lint: venv
 	$(BIN)/ruff check mocapgeo tests bench

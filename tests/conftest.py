@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import os
+import sys
 from pathlib import Path
 
 # one BLAS thread, as the command line uses (mocapgeo.cli.main); set before numpy loads
@@ -24,6 +25,20 @@ ROOT = Path(__file__).resolve().parent.parent
 SAMPLES = ROOT / "data" / "samples"
 SHARED = Path(os.environ.get("MOCAPGEO_SHARED", ROOT.parent / "shared")) / "data"
 SUBJECT16 = SHARED / "cmu" / "subject16"
+
+
+
+def _console_command() -> list[str]:
+    """The command a user runs: the ``mocapgeo`` console script installed beside this
+    interpreter (the venv's ``bin/mocapgeo``, as pip writes it), else ``python -m mocapgeo``."""
+    script = Path(sys.executable).with_name("mocapgeo")
+    if script.is_file() and os.access(script, os.X_OK):
+        return [str(script)]
+    return [sys.executable, "-m", "mocapgeo"]
+
+
+#: argv prefix of the installed command line, for subprocess tests
+MOCAPGEO = _console_command()
 
 needs_shared = pytest.mark.skipif(
     not SUBJECT16.is_dir(),

@@ -4,17 +4,16 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 
 import pytest
-from conftest import SAMPLES
+from conftest import MOCAPGEO, SAMPLES
 
 WALK = str(SAMPLES / "16_15.amc")
 RUN = str(SAMPLES / "16_35.amc")
 
 
 def mg(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "mocapgeo", *map(str, args)],
+    return subprocess.run([*MOCAPGEO, *map(str, args)],
                           check=False, capture_output=True, text=True, cwd=cwd)
 
 
@@ -113,7 +112,7 @@ def test_stdin_window_fps_and_skeleton_b(tmp_path):
     io.save(io.load(WALK), str(walk_bvh))
     out = tmp_path / "o.bvh"
     with open(bvh) as fh:
-        r = subprocess.run([sys.executable, "-m", "mocapgeo", "blend", str(walk_bvh), "-",
+        r = subprocess.run([*MOCAPGEO, "blend", str(walk_bvh), "-",
                             "-s", "0.5", "--space", "open", "--window-a", "100:300",
                             "--fps", "60", "--skeleton", "b", "-o", str(out)],
                            stdin=fh, check=False, capture_output=True, text=True)

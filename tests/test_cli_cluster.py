@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT, SAMPLES, SHARED, SUBJECT16, needs_shared
+from conftest import MOCAPGEO, ROOT, SAMPLES, SHARED, SUBJECT16, needs_shared
 
 from mocapgeo.io.matrix import DistanceMatrix, dumps_matrix
 
@@ -17,7 +16,7 @@ LABELS = ROOT / "data" / "labels"
 
 def run(*args, stdin: str | None = None, cwd=ROOT):
     """(exit status, stdout, stderr) of ``mocapgeo ARGS``."""
-    p = subprocess.run([sys.executable, "-m", "mocapgeo", *map(str, args)], input=stdin, check=False,
+    p = subprocess.run([*MOCAPGEO, *map(str, args)], input=stdin, check=False,
                        capture_output=True, text=True, cwd=cwd,
                        env={"NO_COLOR": "1", "PATH": "/usr/bin:/bin"})
     return p.returncode, p.stdout, p.stderr

@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT, SAMPLES, SUBJECT16, needs_shared
+from conftest import MOCAPGEO, ROOT, SAMPLES, SUBJECT16, needs_shared
 
 from mocapgeo.io import matrix as matrix_io
 
@@ -16,7 +16,7 @@ SAMPLE_FILES = [str(SAMPLES / f) for f in ("16_01.amc", "16_15.amc", "16_35.amc"
 
 
 def run(*args, stdin=None):
-    return subprocess.run([sys.executable, "-m", "mocapgeo", *map(str, args)], check=False,
+    return subprocess.run([*MOCAPGEO, *map(str, args)], check=False,
                           cwd=ROOT, capture_output=True, text=True, input=stdin, timeout=600)
 
 

@@ -5,16 +5,15 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import SAMPLES, SHARED, needs_shared
+from conftest import MOCAPGEO, SAMPLES, SHARED, needs_shared
 
 from mocapgeo.io import load
 from mocapgeo.body.kinematics import skeleton_height, world_positions
 
-CMD = [sys.executable, "-m", "mocapgeo"]
+CMD = MOCAPGEO
 SAMPLE_AMCS = [str(SAMPLES / n) for n in ("16_01.amc", "16_15.amc", "16_35.amc")]
 BAD_AMC = SHARED / "bad" / "16_11_mismatched_dofs.amc"
 TIMEOUT_S = 300

@@ -11,13 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, SAMPLES, SHARED, needs_shared
+from conftest import MOCAPGEO, ROOT, SAMPLES, SHARED, needs_shared
 
 from mocapgeo.io import load
 from mocapgeo.loop import seam
 from mocapgeo.body.kinematics import world_positions
 
-MOCAPGEO = [sys.executable, "-m", "mocapgeo"]
 BLENDER_FK = ROOT / "tests" / "blender_fk.py"
 
 

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT, SAMPLES, sample
+from conftest import MOCAPGEO, ROOT, SAMPLES, sample
 
 from mocapgeo.errors import MocapError
 from mocapgeo.manifold.curves import resample
@@ -65,7 +64,7 @@ def test_index_keeps_its_curve_options_and_refuses_others(tmp_path, field, kept,
 
 def test_cli_features_option_reaches_distance_and_cluster():
     def run(*args, stdin=None):
-        return subprocess.run([sys.executable, "-m", "mocapgeo", *map(str, args)], input=stdin,
+        return subprocess.run([*MOCAPGEO, *map(str, args)], input=stdin,
                               capture_output=True, text=True, check=False, cwd=ROOT)
 
     base = ("--metric", "shape", "-M", "30", "--format", "json")

@@ -5,11 +5,10 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT, SAMPLES, SUBJECT16, needs_shared
+from conftest import MOCAPGEO, ROOT, SAMPLES, SUBJECT16, needs_shared
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -157,7 +156,7 @@ def test_a_worker_killed_mid_run_costs_nothing_but_time(cluster, source):
 
 def test_cli_local_cluster_writes_the_local_bytes(tmp_path):
     def run(*args):
-        return subprocess.run([sys.executable, "-m", "mocapgeo", "distance", *SAMPLE_FILES,
+        return subprocess.run([*MOCAPGEO, "distance", *SAMPLE_FILES,
                                "-M", "40", *args], cwd=ROOT, capture_output=True, text=True,
                               timeout=600, check=False)
 
