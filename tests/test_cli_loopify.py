@@ -39,6 +39,7 @@ def test_default_output_beside_the_input_and_report(take, tmp_path):
     out = tmp_path / "16_15_loop.bvh"
     assert out.is_file()
     rep = json.loads((tmp_path / "seam.json").read_text())
+    assert rep["format"] == "mocapgeo-loop-report" and rep["version"]
     w = rep["window"]
     assert "loop of frames" in r.stderr and "pose gap" in r.stderr
     loop = load(str(out))
@@ -101,17 +102,18 @@ def test_several_inputs_jobs_and_keep_going(tmp_path):
         shutil.copy(SAMPLES / name, tmp_path / name)
     (tmp_path / "broken.bvh").write_text("HIERARCHY\nROOT x\n{\n")
     out = tmp_path / "out"
-    r = run("loopify", tmp_path, "-o", out, "-j", "2", "--keep-going", "--report",
+    r = run("loopify", tmp_path, "-o", f"{out}/", "-j", "2", "--keep-going", "--report",
             tmp_path / "all.json")
     assert r.returncode == 1
     assert sorted(os.listdir(out)) == ["16_15_loop.bvh", "16_35_loop.bvh"]
     errors = [line for line in r.stderr.splitlines() if "broken.bvh" in line]
     assert errors and all("Traceback" not in e for e in r.stderr.splitlines())
-    reports = json.loads((tmp_path / "all.json").read_text())
-    assert [Path(x["source"]).name for x in reports] == ["16_15.amc", "16_35.amc"]
+    doc = json.loads((tmp_path / "all.json").read_text())
+    assert doc["format"] == "mocapgeo-loop-reports" and doc["version"]
+    assert [Path(x["source"]).name for x in doc["loops"]] == ["16_15.amc", "16_35.amc"]
     # without --keep-going the batch stops at the first failure (inputs go in name order)
     shutil.copy(tmp_path / "broken.bvh", tmp_path / "00_broken.bvh")
-    r2 = run("loopify", tmp_path / "16_15.amc", tmp_path / "00_broken.bvh", "-o", tmp_path / "o2")
+    r2 = run("loopify", tmp_path / "16_15.amc", tmp_path / "00_broken.bvh", "-o", f"{tmp_path / 'o2'}/")
     assert r2.returncode == 1
     assert not (tmp_path / "o2" / "16_15_loop.bvh").exists()
 

@@ -1,4 +1,4 @@
-"""``mocapgeo blend`` and ``mocapgeo mean``: geodesic blends and Karcher means of motions."""
+"""``mocapgeo blend`` and ``mocapgeo mean``: geodesic blends and means of motions."""
 
 from __future__ import annotations
 
@@ -6,16 +6,25 @@ import os
 
 import click
 
+from mocapgeo import __version__
 from mocapgeo.cli.common import (
     FiniteFloat,
     asf_option,
+    examples,
+    force_option,
+    is_folder,
+    make_folders,
+    motion_format,
     motion_format_option,
+    refuse_inputs_as_outputs,
     reporter,
     verbosity_options,
 )
 from mocapgeo.errors import MocapError
 
 SPACE_CHOICES = ["auto", "open", "closed", "shape"]
+#: "format" of the --report files of blend and mean (docs/formats.md)
+BLEND_TAG, MEAN_TAG = "mocapgeo-blend-report", "mocapgeo-mean-report"
 #: placeholder for the blend parameter in an -o pattern
 S_FIELD = "{s}"
 
@@ -69,19 +78,24 @@ def _s_text(s: float) -> str:
     return f"{s:.2f}"
 
 
-def output_paths(a_path: str, b_path: str, s_values, output: str | None, fmt: str | None
+def output_paths(a_path: str, b_path: str, s_values, output: str | None, fmt: str
                  ) -> list[str]:
-    """One path per s: -o (with {s} for several), else A_B_s0.50.<fmt> beside A."""
+    """One path per s by the output rule of every command (mocapgeo.cli.common), with {s} the
+    placeholder of several -s; the default name is A_B_s0.50.<fmt>, beside A."""
+    stem = "_".join("stdin" if p == "-" else os.path.splitext(os.path.basename(p))[0]
+                    for p in (a_path, b_path))
+    names = [f"{stem}_s{_s_text(s)}.{fmt}" for s in s_values]
     if output is None:
-        stem = "_".join("stdin" if p == "-" else os.path.splitext(os.path.basename(p))[0]
-                        for p in (a_path, b_path))
         folder = "." if a_path == "-" else os.path.dirname(a_path)
-        ext = "." + (fmt or "bvh")
-        return [os.path.join(folder, f"{stem}_s{_s_text(s)}{ext}") for s in s_values]
-    if len(s_values) > 1 and S_FIELD not in output:
-        raise click.UsageError(f"several -s values need an -o pattern with {S_FIELD}, "
-                               f"e.g. -o blend_{S_FIELD}.bvh")
-    return [output.replace(S_FIELD, _s_text(s)) for s in s_values]
+        return [os.path.join(folder, n) for n in names]
+    if S_FIELD in output:
+        return [output.replace(S_FIELD, _s_text(s)) for s in s_values]
+    if is_folder(output):
+        return [os.path.join(output, n) for n in names]
+    if len(s_values) > 1:
+        raise click.UsageError(f"-o {output}: several -s values need an existing folder or a "
+                               f"pattern holding {S_FIELD}, e.g. -o blend_{S_FIELD}.bvh")
+    return [output]
 
 
 def _window(text: str | None, fps: float, name: str, path: str):
@@ -141,19 +155,22 @@ def _check_plot(path: str | None) -> None:
             raise click.UsageError("--plot needs matplotlib (pip install 'mocapgeo[plot]')")
 
 
-@click.command("blend")
+@click.command("blend", epilog=examples(
+    "mocapgeo blend walk.bvh run.bvh -s 0.5            # -> walk_run_s0.50.bvh",
+    "mocapgeo blend walk.bvh run.bvh -s 0.25 -s 0.75 -o jog_{s}.bvh",
+    "mocapgeo blend 16_15.amc 16_35.amc -s 0.5 --plot strip.png --report blend.json"))
 @click.argument("a_path", metavar="A")
 @click.argument("b_path", metavar="B")
 @click.option("-s", "s_values", type=FiniteFloat(), multiple=True, required=True,
               help="Blend parameter (0 = A, 1 = B); repeat for several blends.")
 @click.option("--space", type=click.Choice(SPACE_CHOICES), default="auto", show_default=True,
-              help="open: slerp on open curves; closed: geodesic on closed curves (loops); "
-                   "shape: align B to A (start point, warp), then closed; auto: shape if "
-                   "both takes are cyclic, else open.")
+              help="open: whole takes, start to end; closed: loops of whole cycles; shape: "
+                   "loops, with B's start and timing matched to A's first; auto: shape if both "
+                   "takes repeat (walks, runs), else open.")
 @click.option("--linear", is_flag=True,
               help="Plain linear blend of the joint angles at equal normalized time (baseline).")
-@click.option("-o", "--output", help="Output file ('-' = stdout); with several -s a pattern "
-              "holding {s}. Default: A_B_s0.50.bvh beside A.")
+@click.option("-o", "--output", help="Output file ('-' = stdout); with several -s an "
+              "existing folder or a pattern holding {s}.  Default: A_B_s0.50.bvh beside A.")
 @motion_format_option
 @asf_option
 @click.option("--skeleton", "skeleton_choice",
@@ -174,16 +191,18 @@ def _check_plot(path: str | None) -> None:
 @click.option("--report", "report_path", help="Write a JSON report ('-' = stdout).")
 @click.option("--plot", "plot_path", help="Write a PNG of stick-figure strips: A, blends, B.")
 @click.option("--html", "html_path", help="Write a page playing A, the blends and B in step.")
+@force_option
 @verbosity_options
 def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_choice, fps,
           samples, window_a, window_b, cycles_text, no_foot_fit, report_path, plot_path,
-          html_path, quiet, verbose):
-    """Blend motion A into motion B along a geodesic of animation curves (paper Sec. 4.2).
+          html_path, force, quiet, verbose):
+    """Blend motion A into motion B: -s 0 is A, -s 1 is B, -s 0.5 halfway (a walk and a run
+    give a jog).
 
-    A or B may be '-' (stdin: BVH, or AMC with --asf).
-    One output per -s.  Durations are interpolated and the output is resampled to A's frame
-    time (or --fps); the root's speed and turning are blended and integrated, then fitted so
-    feet on the ground do not slide.  closed and shape blends are loops of one gait cycle.
+    One output per -s.  The two are matched in time first (step with step), the duration is
+    blended, and the output has A's frame rate (or --fps).  The root's speed and turning are
+    blended, then fitted so that feet on the ground do not slide.  Walks and runs blend into
+    a loop (see --space).  A or B may be '-' (BVH on stdin).
     """
     rep = reporter(quiet, verbose)
     s_list = list(s_values)
@@ -191,15 +210,24 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
         raise click.UsageError("only one of A and B can be read from stdin ('-')")
     if output == "-" and len(s_list) > 1:
         raise click.UsageError("-o - (stdout) takes one -s only")
+    if output and not is_folder(output):
+        fmt = motion_format(output, fmt)    # a file's or a pattern's extension
+    fmt = (fmt or "bvh").lower()
     if output == "-" and report_path == "-":
         raise click.UsageError("--report - and -o - cannot both use stdout")
     _check_plot(plot_path)
     cycles = _cycles(cycles_text)
     dsts = output_paths(a_path, b_path, s_list, output, fmt)
-    from mocapgeo.io import format_of, save
+    if len({os.path.normpath(d) for d in dsts}) != len(dsts):
+        raise click.UsageError("two -s values give the same output file")
+    refuse_inputs_as_outputs([("-o", d) for d in dsts] + [("--report", report_path),
+                              ("--plot", plot_path), ("--html", html_path)], [a_path, b_path],
+                             asf, force)
+    make_folders(dsts + [report_path, plot_path, html_path])
     from mocapgeo.blending.blend import blend as run_blend
+    from mocapgeo.io import save
 
-    fmts = [format_of(d, fmt) if d != "-" or fmt else "bvh" for d in dsts]
+    fmts = [fmt] * len(dsts)
     a = _load(a_path, asf)
     b = _load(b_path, asf)
     chosen = _space(space, a, b, rep)
@@ -237,7 +265,7 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
     if report_path:
         from mocapgeo.io.atomic import write_text
 
-        write_text(report_path, _json(res.report))
+        write_text(report_path, _json(dict(res.report, format=BLEND_TAG, version=__version__)))
     if plot_path:
         from mocapgeo.plot.blend import plot_blend
 
@@ -254,14 +282,18 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
     return 0
 
 
-@click.command("mean")
+@click.command("mean", epilog=examples(
+    "mocapgeo mean walks/*.bvh -o typical_walk.bvh",
+    "mocapgeo mean a.bvh b.bvh c.bvh -w 1 -w 1 -w 2 --report mean.json"))
 @click.argument("inputs", nargs=-1, required=True)
 @click.option("-w", "--weight", "weights", type=FiniteFloat(min=0), multiple=True,
               help="Weight of each input, in order (default: equal).")
 @click.option("--space", type=click.Choice(SPACE_CHOICES), default="auto", show_default=True,
-              help="open, closed or shape (as for blend); auto: shape if every take is "
-                   "cyclic, else open.")
-@click.option("-o", "--output", required=True, help="Output file ('-' = stdout).")
+              help="open, closed or shape (as for blend); auto: shape if every take repeats "
+                   "(walks, runs), else open.")
+@click.option("-o", "--output",
+              help="Output file ('-' = stdout) or an existing folder.  Default: "
+                   "<first input>_mean.bvh beside the first input.")
 @motion_format_option
 @asf_option
 @click.option("--fps", type=FiniteFloat(min=0, min_open=True),
@@ -274,12 +306,15 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
               "clock the mean finds, root not foot-fitted (as blend --linear).")
 @click.option("--report", "report_path", help="Write a JSON report ('-' = stdout).")
 @click.option("--html", "html_path", help="Write a page playing the mean and the inputs in step.")
+@force_option
 @verbosity_options
 def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, linear,
-         report_path, html_path, quiet, verbose):
-    """Weighted Karcher mean of several motions (e.g. a typical walk), with its convergence.
+         report_path, html_path, force, quiet, verbose):
+    """The average of several motions (e.g. a typical walk from many takes), each matched
+    in time to the others first; -w makes some count more.
 
-    Inputs: files, folders or globs.  All need the same joints and channels.
+    Inputs: files, folders or globs, all with the same joints and channels.  The summary says
+    how far each take is from the mean and whether the averaging settled (converged).
     """
     from mocapgeo.cli.common import expand_inputs
 
@@ -289,11 +324,22 @@ def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, li
     paths = expand_inputs(inputs)
     if weights and len(weights) != len(paths):
         raise click.UsageError(f"{len(weights)} weights for {len(paths)} inputs")
-    from mocapgeo.io import format_of, save
     from mocapgeo.blending.blend import is_cyclic
     from mocapgeo.blending.mean import mean_motion
+    from mocapgeo.io import save
 
-    f = format_of(output, fmt) if output != "-" or fmt else "bvh"
+    if output and not is_folder(output):
+        fmt = motion_format(output, fmt)
+    f = (fmt or "bvh").lower()
+    first = "stdin" if paths[0] == "-" else os.path.splitext(os.path.basename(paths[0]))[0]
+    name = f"{first}_mean.{f}"
+    if output is None:
+        output = os.path.join("." if paths[0] == "-" else os.path.dirname(paths[0]), name)
+    elif is_folder(output):
+        output = os.path.join(output, name)
+    refuse_inputs_as_outputs([("-o", output), ("--report", report_path), ("--html", html_path)],
+                             paths, asf, force)
+    make_folders([output, report_path, html_path])
     motions = [_load(p, asf) for p in paths]
     chosen = space
     if space == "auto":
@@ -315,7 +361,8 @@ def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, li
     if report_path:
         from mocapgeo.io.atomic import write_text
 
-        write_text(report_path, _json(dict(r, output=output)))
+        write_text(report_path, _json(dict(r, output=output, format=MEAN_TAG,
+                                           version=__version__)))
     if html_path:
         from mocapgeo.library.dataset import _display_names
         from mocapgeo.view.html import write

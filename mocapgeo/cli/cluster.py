@@ -6,7 +6,16 @@ import os
 
 import click
 
-from mocapgeo.cli.common import FiniteFloat, reporter, verbosity_options
+from mocapgeo.cli.common import (
+    FiniteFloat,
+    examples,
+    expand_inputs,
+    force_option,
+    make_folders,
+    refuse_inputs_as_outputs,
+    reporter,
+    verbosity_options,
+)
 from mocapgeo.cli.distance import distance_options
 
 #: the default linkage (chosen on subject 16, see docs/sections/cluster.md)
@@ -17,7 +26,10 @@ MATRIX_EXTENSIONS = (".csv", ".json")
 PLOT_EXTENSIONS = (".png", ".svg", ".pdf")
 
 
-@click.command("cluster")
+@click.command("cluster", epilog=examples(
+    "mocapgeo cluster takes/ -k 4 --plot tree.png       # distances computed first",
+    "mocapgeo distance takes/ -o d.csv && mocapgeo cluster d.csv -k 4 -o clusters.csv",
+    "mocapgeo cluster d.csv --threshold 0.5 --labels labels.tsv"))
 @click.argument("inputs", nargs=-1, required=True)
 @click.option("--method", type=click.Choice(["average", "complete", "single", "ward"]),
               default=DEFAULT_METHOD, show_default=True, help="Linkage method.")
@@ -43,18 +55,18 @@ PLOT_EXTENSIONS = (".png", ".svg", ".pdf")
               help="Write a page with the dendrogram and the ordered heatmap; clicking a "
                    "name plays that motion (motion inputs).")
 @distance_options
+@force_option
 @verbosity_options
 @click.pass_context
 def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tree_path,
             newick_path, plot_path, html_path, metric, samples, channels, root_weight,
-            heading_weight, route_weight, features, asf, cache_dir, jobs, quiet, verbose):
-    """Cluster a distance matrix (CSV/JSON from `mocapgeo distance`, or '-' for stdin), or
-    motion files, folders, globs and .npz indexes (their matrix is computed as `distance`
-    computes it, with the same options).
+            heading_weight, route_weight, features, asf, cache_dir, jobs, force, quiet, verbose):
+    """Group motions into families: a tree of which takes are most alike, cut into clusters.
 
-    Writes the clusters (-o: CSV name,cluster or JSON with the tree, Newick, cophenetic
-    correlation and scores), and on stderr a summary; with --labels the adjusted Rand
-    index, NMI, purity and leave-one-out 1-NN accuracy.
+    Input: a distance matrix (CSV/JSON from `mocapgeo distance`, '-' = stdin), or motion
+    files, folders and .npz indexes (their distances are computed first, with the same
+    options as `distance`).  Writes each take's cluster (-o), and a summary on stderr; with
+    --labels (your own names for the takes) it also scores how well the clusters match them.
     """
     from mocapgeo import __version__
     from mocapgeo.errors import MocapError
@@ -67,6 +79,16 @@ def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tr
     if plot_path and os.path.splitext(plot_path)[1].lower() not in PLOT_EXTENSIONS:
         raise click.UsageError(f"--plot must end in {', '.join(PLOT_EXTENSIONS)}")
     fmt_out = fmt_name or _format_of(output)
+
+    named = [p for p in inputs if p != "-"]
+    try:
+        named = expand_inputs(named, extensions=(".amc", ".bvh", ".npz")) if named else []
+    except MocapError:
+        pass  # reported when the inputs are read
+    outs = [("-o", output), ("--tree", tree_path), ("--newick", newick_path),
+            ("--plot", plot_path), ("--html", html_path)]
+    refuse_inputs_as_outputs(outs, named + ([labels_path] if labels_path else []), asf, force)
+    make_folders([p for _, p in outs])
 
     distance_args = {"metric": metric, "samples": samples, "channels": channels,
                      "root_weight": root_weight, "heading_weight": heading_weight,

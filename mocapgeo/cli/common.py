@@ -46,6 +46,11 @@ class Reporter:
         return self.verbosity >= 0 and sys.stderr.isatty()
 
 
+def examples(*lines: str) -> str:
+    """A click epilog: 'Examples:' and the command lines as given (``\\b``: not re-wrapped)."""
+    return "\b\nExamples:\n" + "\n".join("  " + ln for ln in lines)
+
+
 def verbosity_options(f):
     """``-q/--quiet`` and ``-v/--verbose`` -> ``verbosity`` (-1, 0, 1, ...)."""
     f = click.option("-v", "--verbose", "verbose", count=True, help="More messages.")(f)
@@ -177,6 +182,11 @@ class FiniteFloat(click.FloatRange):
     """click.FloatRange that also refuses nan and inf: a usage error (exit 2), like a value
     out of the range (which nan, comparing false with everything, would otherwise pass)."""
 
+    name = "float"
+
+    def _describe_range(self) -> str:
+        return "" if self.min is None and self.max is None else super()._describe_range()
+
     def convert(self, value, param, ctx):
         import math
 
@@ -184,3 +194,152 @@ class FiniteFloat(click.FloatRange):
         if not math.isfinite(rv):
             self.fail(f"{value!r} is not a finite number", param, ctx)
         return rv
+
+
+# ---- outputs: one rule for every command ------------------------------------------------
+#
+# * no -o: a name made from the input, beside the input ('-' input: in the current folder);
+# * ``-o -``: standard output, for one output only;
+# * a pattern holding {stem} (input name without extension) or {name} (with it): filled in per
+#   input, its folder created;
+# * an existing folder, or a name ending in '/': the default names inside it (created if
+#   needed);
+# * any other name: a file, for one output only; several outputs need a folder or a pattern
+#   (a usage error otherwise: a folder is never made from a file name).
+# The motion format is --format, else the extension (.bvh, .amc), else BVH when there is none;
+# another extension is a usage error.  An output that is one of the inputs, or an AMC input's
+# skeleton, is refused (usage error) unless --force.  Usage errors exit 2; a folder that cannot
+# be created is a one-line error, exit 1.
+
+#: placeholders an output pattern may use, e.g. ``-o out/{stem}_loop.bvh``
+PLACEHOLDERS = ("{stem}", "{name}")
+#: motion formats by extension
+MOTION_FORMATS = ("bvh", "amc")
+
+
+def is_pattern(output: str) -> bool:
+    return any(p in output for p in PLACEHOLDERS)
+
+
+def is_folder(output: str) -> bool:
+    """An existing folder, or a name ending in a path separator (a folder to create)."""
+    return output != "-" and (os.path.isdir(output) or output.endswith(("/", os.sep)))
+
+
+def motion_format(path: str, fmt: str | None, option: str = "-o") -> str:
+    """'bvh' or 'amc' written to ``path``: ``fmt`` (--format), else the extension, else BVH
+    when the name has none.  Another extension is a usage error (exit 2)."""
+    if fmt:
+        return fmt.lower()
+    if path == "-":
+        return "bvh"
+    ext = os.path.splitext(os.path.basename(path))[1].lower().lstrip(".")
+    if not ext:
+        return "bvh"
+    if ext not in MOTION_FORMATS:
+        raise click.UsageError(f"{option} {path}: unknown motion format '.{ext}' "
+                               "(use .bvh or .amc, or --format)")
+    return ext
+
+
+def _stem_name(src: str) -> tuple[str, str]:
+    base = "stdin" if src == "-" else os.path.basename(src)
+    return os.path.splitext(base)[0], base
+
+
+def output_paths(sources: list[str], output: str | None, default_name: Callable[[str], str], *,
+                 option: str = "-o") -> list[str]:
+    """One output path per source by the rule above; ``default_name(src)`` is the file name
+    used beside the input or inside a folder (e.g. ``16_35_loop.bvh``).  Usage errors (exit 2):
+    several outputs into one file or stdout, two sources onto one file."""
+    several = len(sources) > 1
+    if output is None:
+        outs = [os.path.join("." if s == "-" else os.path.dirname(s), default_name(s))
+                for s in sources]
+    elif output == "-":
+        if several:
+            raise click.UsageError(f"{option} - (stdout) takes one output only; "
+                                   f"{len(sources)} need a folder or a pattern with {{stem}}")
+        outs = ["-"]
+    elif is_pattern(output):
+        outs = []
+        for s in sources:
+            stem, name = _stem_name(s)
+            outs.append(output.replace("{stem}", stem).replace("{name}", name))
+    elif is_folder(output):
+        outs = [os.path.join(output, default_name(s)) for s in sources]
+    elif several:
+        raise click.UsageError(
+            f"{option} {output}: {len(sources)} outputs need an existing folder or a pattern "
+            f"such as {os.path.join(os.path.dirname(output), '{stem}' + _suffix(output))}")
+    else:
+        outs = [output]
+    norm = [os.path.normpath(o) for o in outs if o != "-"]
+    if len(set(norm)) != len(norm):
+        raise click.UsageError(f"{option} {output}: several inputs would be written to the same "
+                               "file; use a pattern with {name}")
+    return outs
+
+
+def _suffix(output: str) -> str:
+    return os.path.splitext(output)[1] or ".bvh"
+
+
+def make_folders(paths: Iterable[str | None]) -> None:
+    """Create the folders the outputs go into; one-line MocapError (exit 1) when one cannot be."""
+    for d in sorted({os.path.dirname(p) for p in paths if p and p != "-"} - {""}):
+        try:
+            os.makedirs(d, exist_ok=True)
+        except OSError as e:
+            raise MocapError(f"cannot create the folder: {e.strerror or e}", d) from None
+        except ValueError as e:  # an embedded NUL byte
+            raise MocapError(f"cannot create the folder: {e}", repr(d)) from None
+
+
+def _identity(path: str):
+    try:
+        st = os.stat(path)
+        return (st.st_dev, st.st_ino)
+    except (OSError, ValueError):
+        return os.path.realpath(path)
+
+
+def skeleton_files(inputs: Iterable[str], asf: str | None) -> list[str]:
+    """The ASF files the AMC inputs read (``asf``, or the one found beside each AMC)."""
+    from mocapgeo.io import find_asf
+
+    found = [asf] if asf else []
+    for p in inputs:
+        if p != "-" and p.lower().endswith(".amc") and not asf:
+            try:
+                found.append(find_asf(p))
+            except MocapError:
+                pass
+    return found
+
+
+def refuse_inputs_as_outputs(outputs: Iterable[tuple[str, str | None]], inputs: Iterable[str],
+                             asf: str | None = None, force: bool = False) -> None:
+    """Usage error (exit 2) when an output (option, path) is one of the inputs or an AMC input's
+    skeleton: it would be overwritten.  ``force`` allows it."""
+    if force:
+        return
+    inputs = [p for p in inputs if p != "-"]
+    protected = {}
+    for p in inputs:
+        protected.setdefault(_identity(p), ("input", p))
+    for p in skeleton_files(inputs, asf):
+        protected.setdefault(_identity(p), ("skeleton", p))
+    for option, out in outputs:
+        if not out or out == "-":
+            continue
+        hit = protected.get(_identity(out))
+        if hit:
+            raise click.UsageError(f"{option} {out} is the {hit[0]} {hit[1]}: it would be "
+                                   "overwritten (use another name, or --force)")
+
+
+def force_option(f):
+    """``--force``: allow an output to replace one of the inputs (or their skeleton)."""
+    return click.option("--force", is_flag=True,
+                        help="Allow an output to replace one of the inputs or their skeleton.")(f)

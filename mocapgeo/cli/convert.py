@@ -2,24 +2,28 @@
 
 from __future__ import annotations
 
+import os
+
 import click
 
 from mocapgeo.cli.common import (
     asf_option,
+    examples,
     expand_inputs,
+    force_option,
+    is_folder,
     jobs_option,
     keep_going_option,
+    make_folders,
+    motion_format,
     motion_format_option,
     n_jobs,
+    output_paths,
+    refuse_inputs_as_outputs,
     reporter,
     run_batch,
     verbosity_options,
 )
-
-#: placeholders an output pattern may use, e.g. ``-o out/{stem}.bvh``
-PLACEHOLDERS = ("{stem}", "{name}")
-#: output format when neither --format nor an extension says
-DEFAULT_FORMAT = "bvh"
 
 
 def load_input(path: str, asf: str | None = None):
@@ -38,18 +42,8 @@ def _skeleton(asf: str, loader):
     return _SKELETONS[asf]
 
 
-def output_path(src: str, out: str, fmt: str, several: bool) -> str:
-    """Where ``src`` goes: ``out`` itself, ``out/<stem>.<fmt>`` for a folder, or the pattern
-    ``out`` with ``{stem}`` (file name without extension) / ``{name}`` (with it) filled in."""
-    import os
-
-    base = "stdin" if src == "-" else os.path.basename(src)
-    stem = os.path.splitext(base)[0]
-    if any(p in out for p in PLACEHOLDERS):
-        return out.replace("{stem}", stem).replace("{name}", base)
-    if out == "-" or not (several or os.path.isdir(out) or out.endswith(os.sep)):
-        return out
-    return os.path.join(out, f"{stem}.{fmt}")
+def _stem(src: str) -> str:
+    return "stdin" if src == "-" else os.path.splitext(os.path.basename(src))[0]
 
 
 def _convert_one(src: str, dst: str, fmt: str, asf: str | None) -> None:
@@ -72,64 +66,37 @@ def _convert_job(args) -> str | None:
     return None
 
 
-@click.command(context_settings={"help_option_names": ["-h", "--help"]})
+@click.command(context_settings={"help_option_names": ["-h", "--help"]}, epilog=examples(
+    "mocapgeo convert 16_15.amc                  # -> 16_15.bvh beside it",
+    "mocapgeo convert mocap/ -o bvh/ -j 0        # a whole folder, on every core",
+    "mocapgeo convert take.bvh -o clean/{stem}.bvh"))
 @click.argument("inputs", nargs=-1, required=True)
-@click.option("-o", "--output", required=True,
-              help="Output file, '-' (stdout), a folder, or a pattern with {stem} / {name}.")
+@click.option("-o", "--output",
+              help="Output file ('-' = stdout); for several inputs an existing folder or a "
+                   "pattern such as out/{stem}.bvh.  Default: <input>.bvh beside each input.")
 @motion_format_option
 @asf_option
 @jobs_option
 @keep_going_option
+@force_option
 @verbosity_options
-def convert(inputs, output, fmt, asf, jobs, keep_going, quiet, verbose):
-    """Convert motion files (.amc with its .asf, .bvh; '-' = stdin: BVH, or AMC with --asf) to BVH or AMC.
+def convert(inputs, output, fmt, asf, jobs, keep_going, force, quiet, verbose):
+    """Convert motion files (.amc with its .asf, .bvh; '-' = BVH on stdin) to BVH or AMC.
 
-    BVH output is the normalised form every BVH reader agrees on (root OFFSET 0 0 0 with
-    3 position channels, 3 rotation channels per joint, an End Site on every leaf); ASF/AMC
-    input is converted exactly (same joint world positions). Each output is written
-    atomically: a failed input leaves no file behind. With -j N > 1 every input is tried
-    (as with --keep-going).
+    The BVH written is the plain form every BVH reader agrees on: root OFFSET 0 0 0 with 3
+    position channels, 3 rotation channels per joint, an End Site on every leaf.  The joints
+    land exactly where the ASF/AMC puts them.  A failed input leaves no file behind; with
+    -j N > 1 every input is tried (as with --keep-going).
     """
-    import os
-
-    from mocapgeo.errors import MocapError
-    from mocapgeo.io import format_of
-
     rep = reporter(quiet, verbose)
     paths = expand_inputs(inputs)
-    several = len(paths) > 1
-    pattern = any(p in output for p in PLACEHOLDERS)
-    folder = os.path.isdir(output) or output.endswith(os.sep)
-    if several and not (pattern or folder):
-        raise click.UsageError(f"{len(paths)} inputs need -o to be a folder or a pattern with "
-                               "{stem}, not a single file")
-    if several and output == "-":
-        raise click.UsageError("-o - (stdout) takes a single input")
-    if fmt is None:
-        if output == "-" or (folder and not pattern):
-            fmt = DEFAULT_FORMAT
-        else:
-            try:
-                fmt = format_of(output)
-            except MocapError as e:
-                raise click.UsageError(str(e)) from None
-    fmt = fmt.lower()
-    jobs_list = [(p, output_path(p, output, fmt, several), fmt, asf) for p in paths]
-    targets = [os.path.normpath(d) for _, d, _, _ in jobs_list if d != "-"]
-    if len(set(targets)) != len(targets):
-        raise click.UsageError("several inputs would be written to the same output file; "
-                               "use a pattern with {name}")
-    if folder and not pattern:
-        try:
-            os.makedirs(output, exist_ok=True)
-        except OSError as e:
-            raise MocapError(f"cannot create the folder: {e.strerror}", output) from None
-    if pattern:
-        for d in sorted({os.path.dirname(t) for t in targets} - {""}):
-            try:
-                os.makedirs(d, exist_ok=True)
-            except OSError as e:
-                raise MocapError(f"cannot create the folder: {e.strerror}", d) from None
+    if output and not is_folder(output):
+        fmt = motion_format(output, fmt)    # a file's or a pattern's extension
+    fmt = (fmt or "bvh").lower()
+    dsts = output_paths(paths, output, lambda src: _stem(src) + "." + fmt)
+    refuse_inputs_as_outputs([("-o", d) for d in dsts], paths, asf, force)
+    make_folders(dsts)
+    jobs_list = [(p, d, fmt, asf) for p, d in zip(paths, dsts)]
     where = {p: d for p, d, _, _ in jobs_list}
     done: list[str] = []
 

@@ -8,6 +8,8 @@ import click
 from mocapgeo.cli.common import (
     FiniteFloat,
     Progress,
+    examples,
+    force_option,
     jobs_option,
     keep_going_option,
     reporter,
@@ -30,13 +32,12 @@ def curve_options(f):
                      "joint's local rotation as a rotation vector (the same for any ASF axis "
                      "or Euler order) [default: euler for l2, rotvec for the others and for index].")(f)
     f = click.option("--route-weight", type=FiniteFloat(min=0), default=None,
-                     help="Weight of the root's route (its path on the ground from the first "
-                     "frame, facing forward, in skeleton heights), compared beside the angle "
-                     "curves: d = sqrt(d_angles^2 + (W d_route)^2); 0 = none [default: 0 for "
-                     f"l2, {ROUTE_DEFAULT:g} for the others and for index].")(f)
+                     help="How much the root's path on the ground (in skeleton heights, from "
+                     "its first frame, facing forward) counts beside the poses; 0 = not at all "
+                     f"[default: 0 for l2, {ROUTE_DEFAULT:g} for the others and for index].")(f)
     f = click.option("--heading-weight", type=FiniteFloat(min=0), default=None,
-                     help="Weight of the root's heading (yaw about the vertical, from forward "
-                     "kinematics) added as one more channel; 0 = none [default: 0 for l2, "
+                     help="How much the direction the body faces (turning about the vertical) "
+                     "counts, as one more channel; 0 = not at all [default: 0 for l2, "
                      f"{HEADING_DEFAULT:g} for the others and for index].")(f)
     f = click.option("--root-weight", type=FiniteFloat(min=0, min_open=True), default=1.0,
                      show_default=True, help="With --channels rotations: weight of the root's"
@@ -45,7 +46,8 @@ def curve_options(f):
                      help="Angle channels: joint rotations, or with the root's Euler rotation "
                      "channels too [default: joints].")(f)
     f = click.option("--samples", "-M", "samples", type=click.IntRange(min=8), default=100,
-                     show_default=True, help="Segments of the time-rescaled curves.")(f)
+                     show_default=True, help="Time steps each take is resampled to before "
+                     "comparing (more: finer, slower).")(f)
     f = click.option("--asf", type=click.Path(dir_okay=False),
                      help="Skeleton for AMC files (default: the .asf beside each).")(f)
     return f
@@ -55,8 +57,10 @@ def distance_options(f):
     """The options of ``distance`` that decide the values: metric, curves, cache, jobs."""
     f = curve_options(f)
     f = click.option("--metric", type=click.Choice(METRIC_CHOICES), default="shape",
-                     show_default=True, help="l2 (linear), open (sphere), closed (C^c "
-                     "geodesic), shape (motion space: start point and warp factored out).")(f)
+                     show_default=True, help="How motions are compared. l2: pose by pose at "
+                     "the same moment of each take; open: whole takes, timing differences "
+                     "aligned; closed: as loops; shape: as loops, whatever frame they start on "
+                     "and however their timing varies.")(f)
     f = click.option("--cache", "cache_dir", type=click.Path(file_okay=False),
                      help="Keep finished pairs in this folder; reruns compute only new pairs.")(f)
     return jobs_option(f)
@@ -75,7 +79,10 @@ def _scheduler_address(ctx, param, value):
         raise click.BadParameter(str(e)) from None
 
 
-@click.command("distance")
+@click.command("distance", epilog=examples(
+    "mocapgeo distance takes/ -o d.csv -j 0           # every pair, on every core",
+    "mocapgeo distance takes/ --query new_walk.bvh -k 5",
+    "mocapgeo distance library.npz --cache pairs/ -o d.json"))
 @click.argument("inputs", nargs=-1, required=True)
 @distance_options
 @click.option("-o", "--output", default="-", show_default=True,
@@ -90,10 +97,11 @@ def _scheduler_address(ctx, param, value):
               help="Run the pairs on this Dask scheduler; 'local' starts a LocalCluster of -j "
               "workers (needs the 'distributed' extra).")
 @keep_going_option
+@force_option
 @verbosity_options
 def distance(inputs, metric, samples, channels, root_weight, heading_weight, route_weight,
-             features, asf, cache_dir, jobs, output, fmt, query, k, scheduler, keep_going, quiet,
-             verbose):
+             features, asf, cache_dir, jobs, output, fmt, query, k, scheduler, keep_going, force,
+             quiet, verbose):
     """Distance matrix of motions (files, folders, globs, .npz indexes), sorted by name.
 
     Each unordered pair is computed once; the matrix is symmetric with a zero diagonal and
@@ -103,7 +111,13 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
     import time
 
     from mocapgeo import __version__
-    from mocapgeo.cli.common import expand_inputs, n_jobs
+    from mocapgeo.cli.common import (
+        expand_inputs,
+        make_folders,
+        n_jobs,
+        refuse_inputs_as_outputs,
+    )
+    from mocapgeo.errors import MocapError
     from mocapgeo.io import matrix as matrix_io
     from mocapgeo.library import distance as dist
 
@@ -114,7 +128,12 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
     paths = expand_inputs(inputs, extensions=(".amc", ".bvh", ".npz"))
     opts = dist.options(metric, samples, channels, root_weight, heading_weight, route_weight,
                         features)
-    out_fmt = matrix_io.matrix_format(output, fmt)
+    try:
+        out_fmt = matrix_io.matrix_format(output, fmt)
+    except MocapError as e:
+        raise click.UsageError(f"-o {output}: {e.message}") from None
+    refuse_inputs_as_outputs([("-o", output)], paths + ([query] if query else []), asf, force)
+    make_folders([output])
     on_error = rep.error if keep_going else None
     workers = n_jobs(jobs)
     t0 = time.perf_counter()
@@ -144,7 +163,9 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
     return 0
 
 
-@click.command("index")
+@click.command("index", epilog=examples(
+    "mocapgeo index library/ -o library.npz          # rerun after adding takes: only new ones are read",
+    "mocapgeo distance library.npz --query new_walk.bvh"))
 @click.argument("inputs", nargs=-1, required=True)
 @curve_options
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
@@ -153,11 +174,11 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
 @verbosity_options
 def index(inputs, samples, channels, root_weight, heading_weight, route_weight, features, asf,
           output, keep_going, quiet, verbose):
-    """Precompute the curves of a motion database into an .npz index.
+    """Prepare a motion library once into an .npz index, for fast `distance` and `--query`.
 
-    `mocapgeo distance db.npz ...` and `--query` then skip parsing and resampling.  Entries
-    are keyed by the sha256 of each file (and its skeleton) and the curve options: rerunning
-    recomputes only files that changed or are new.
+    `mocapgeo distance library.npz ...` then skips reading and resampling the takes.  Each
+    entry is keyed by the file's contents (sha256, with its skeleton) and the options, so a
+    rerun reads only the files that are new or changed.
     """
     import os
 

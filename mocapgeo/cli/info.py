@@ -6,6 +6,7 @@ import click
 
 from mocapgeo.cli.common import (
     asf_option,
+    examples,
     expand_inputs,
     keep_going_option,
     reporter,
@@ -59,7 +60,10 @@ def _text(d: dict, verbose: bool) -> str:
     return "\n".join(lines)
 
 
-@click.command(context_settings={"help_option_names": ["-h", "--help"]})
+@click.command(context_settings={"help_option_names": ["-h", "--help"]}, epilog=examples(
+    "mocapgeo info walk.bvh",
+    "mocapgeo info mocap/ --json > takes.json   # every .amc and .bvh in a folder",
+    "mocapgeo info 16_15.amc -v                 # and each joint's channels"))
 @click.argument("inputs", nargs=-1, required=True)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON list, one object per file.")
 @asf_option

@@ -8,11 +8,18 @@ import click
 
 from mocapgeo.cli.common import (
     asf_option,
+    examples,
     expand_inputs,
+    force_option,
+    is_folder,
     jobs_option,
     keep_going_option,
+    make_folders,
+    motion_format,
     motion_format_option,
     n_jobs,
+    output_paths,
+    refuse_inputs_as_outputs,
     reporter,
     verbosity_options,
 )
@@ -42,26 +49,12 @@ def parse_frame(text: str | None, fps: float, what: str, path: str) -> int | Non
                          path) from None
 
 
-def output_path(src: str, output: str | None, fmt: str | None, several: bool) -> str:
-    """Where the loop of ``src`` goes: -o FILE, -o FOLDER/<stem>_loop.<ext>, or beside src."""
-    ext = "." + (fmt or "bvh")
-    stem = "stdin" if src == "-" else os.path.splitext(os.path.basename(src))[0]
-    if output is None:
-        folder = "." if src == "-" else os.path.dirname(src)
-        return os.path.join(folder, stem + SUFFIX + ext)
-    if several or os.path.isdir(output):
-        return os.path.join(output, stem + SUFFIX + ext)
-    return output
-
-
-def _side_path(path: str | None, src: str, several: bool, ext: str) -> str | None:
-    """--plot path of one input: the path itself, or FOLDER/<stem>_loop.<ext> for several."""
-    if path is None:
-        return None
-    if several or os.path.isdir(path):
-        stem = os.path.splitext(os.path.basename(src))[0]
-        return os.path.join(path, stem + SUFFIX + ext)
-    return path
+def _default_name(ext: str):
+    """``run.amc`` -> ``run_loop<ext>``."""
+    def name(src: str) -> str:
+        stem = "stdin" if src == "-" else os.path.splitext(os.path.basename(src))[0]
+        return stem + SUFFIX + ext
+    return name
 
 
 def _load(src: str, asf: str | None):
@@ -72,12 +65,11 @@ def _load(src: str, asf: str | None):
 
 def process(src: str, opts: dict) -> dict:
     """Loop one input, write its outputs; returns the report (raises MocapError)."""
-    from mocapgeo.io import format_of, save
+    from mocapgeo.io import save
     from mocapgeo.loop.loopify import loopify
 
     motion = _load(src, opts["asf"])
-    dst = opts["dst"]
-    fmt = format_of(dst, opts["fmt"]) if dst != "-" or opts["fmt"] else "bvh"
+    dst, fmt = opts["dst"], opts["fmt"]
     start = parse_frame(opts["start"], motion.fps, "start", src)
     end = parse_frame(opts["end"], motion.fps, "end", src)
     result = loopify(motion, start=start, end=end, cycles=opts["cycles"],
@@ -105,10 +97,15 @@ def _process_entry(args):
         return None, str(e.with_path(src))
 
 
-@click.command("loopify")
+@click.command("loopify", epilog=examples(
+    "mocapgeo loopify run.bvh                          # -> run_loop.bvh",
+    "mocapgeo loopify walk.amc --in-place --plot seam.png",
+    "mocapgeo loopify takes/*.bvh -o loops/ -j 0 --report loops.json"))
 @click.argument("inputs", nargs=-1, required=True)
-@click.option("-o", "--output", help="Output file ('-' = stdout); a folder for several inputs. "
-              "Default: <input>_loop.bvh beside each input.")
+@click.option("-o", "--output",
+              help="Output file ('-' = stdout); for several inputs an existing folder or a "
+                   "pattern such as out/{stem}_loop.bvh.  Default: <input>_loop.bvh beside "
+                   "each input.")
 @motion_format_option
 @asf_option
 @click.option("--start", help="First frame of the loop: a frame (120) or seconds (1.5s).")
@@ -118,39 +115,34 @@ def _process_entry(args):
 @click.option("--in-place", is_flag=True,
               help="Leave out the root's travel and turn: the file loops as it stands.")
 @click.option("--seam", type=click.Choice(["c1", "c0"]), default="c1", show_default=True,
-              help="c1: also smooth the velocity across the seam; c0: closure only (paper).")
+              help="c1: match poses and speeds across the seam; c0: poses only.")
 @click.option("--report", "report_path", help="Write the seam report as JSON ('-' = stdout).")
 @click.option("--plot", "plot_path",
-              help="Write a PNG of the seam before/after (a folder for several inputs).")
+              help="Write a PNG of the seam before/after (for several inputs a folder or a "
+                   "pattern such as plots/{stem}.png).")
 @click.option("--html", "html_path",
-              help="Write a page playing the take and its loop (a folder for several inputs).")
+              help="Write a page playing the take and its loop (for several inputs a folder "
+                   "or a pattern such as pages/{stem}.html).")
 @jobs_option
 @keep_going_option
+@force_option
 @verbosity_options
 def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report_path,
-            plot_path, html_path, jobs, keep_going, quiet, verbose):
-    """Make seamless loops of motion files (ASF/AMC or BVH) by projecting their curves onto
-    the closed curves (paper Sec. 4.1) with a C1 seam.
+            plot_path, html_path, jobs, keep_going, force, quiet, verbose):
+    """Make takes loop seamlessly (ASF/AMC or BVH): no pop in pose or speed where the last
+    frame runs into the first.
 
-    The loop window is found automatically (poses and velocities agree, whole gait cycles)
-    unless --start/--end give it; the written file holds the frames start..end-1, so frame 0
-    follows the last one.  The per-cycle root displacement is reported for chaining cycles.
+    The loop is cut where poses and speeds agree, over whole steps of a walk or run, unless
+    --start/--end give it; what is left of the mismatch is spread over the whole loop.  The
+    file holds the frames start..end-1, so frame 0 follows the last one.  The root's travel
+    and turn per cycle are printed (and reported) for chaining cycles in a game engine;
+    --in-place removes them.
     """
     import json
 
     rep = reporter(quiet, verbose)
     paths = expand_inputs(inputs)
     several = len(paths) > 1
-    if several and output == "-":
-        raise click.UsageError("-o - (stdout) takes one input only")
-    if several and output and os.path.exists(output) and not os.path.isdir(output):
-        raise click.UsageError(f"-o {output}: several inputs need a folder")
-    if several and output:
-        os.makedirs(output, exist_ok=True)
-    if several and plot_path:
-        os.makedirs(plot_path, exist_ok=True)
-    if several and html_path:
-        os.makedirs(html_path, exist_ok=True)
     if report_path == "-" and output == "-":
         raise click.UsageError("--report - and -o - cannot both use stdout")
     if plot_path:
@@ -158,13 +150,26 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
 
         if importlib.util.find_spec("matplotlib") is None:
             raise click.UsageError("--plot needs matplotlib (pip install 'mocapgeo[plot]')")
+    if output and not is_folder(output):
+        fmt = motion_format(output, fmt)    # a file's or a pattern's extension
+    fmt = (fmt or "bvh").lower()
+    dsts = output_paths(paths, output, _default_name("." + fmt))
+    plots = (output_paths(paths, plot_path, _default_name(".png"), option="--plot")
+             if plot_path else [None] * len(paths))
+    if report_path and is_folder(report_path):
+        raise click.UsageError(f"--report {report_path}: give a file (one JSON for all inputs)")
+    htmls = (output_paths(paths, html_path, _default_name(".html"), option="--html")
+             if html_path else [None] * len(paths))
+    refuse_inputs_as_outputs([("-o", d) for d in dsts] + [("--plot", p) for p in plots]
+                             + [("--html", h) for h in htmls]
+                             + [("--report", report_path)], paths, asf, force)
     if report_path and report_path != "-":
         _check_writable(report_path, "--report")
+    make_folders(dsts + plots + htmls)
     base = {"asf": asf, "fmt": fmt, "start": start, "end": end, "cycles": cycles,
             "in_place": in_place, "seam": seam}
-    tasks = [(p, dict(base, dst=output_path(p, output, fmt, several),
-                      plot=_side_path(plot_path, p, several, ".png"),
-                      html=_side_path(html_path, p, several, ".html"))) for p in paths]
+    tasks = [(p, dict(base, dst=d, plot=pl, html=h))
+             for p, d, pl, h in zip(paths, dsts, plots, htmls)]
     workers = min(n_jobs(jobs), len(tasks))
     reports: list[dict] = []
     outcomes = []
@@ -195,8 +200,8 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
     if report_path and reports:
         from mocapgeo.io.atomic import write_text
 
-        data = reports[0] if not several else reports
-        write_text(report_path, json.dumps(data, indent=2) + "\n")
+        write_text(report_path, json.dumps(loop_report_document(reports, several), indent=2)
+                   + "\n")
     if rep.failures:
         if several:
             rep.note(f"mocapgeo: {len(rep.failures)} of {len(paths)} inputs failed")
@@ -214,6 +219,20 @@ def _check_writable(path: str, option: str) -> None:
         raise MocapError(f"{option}: no such folder {folder}", path)
     if not os.access(folder, os.W_OK):
         raise MocapError(f"{option}: the folder {folder} is not writable", path)
+
+
+#: "format" of a --report file: one input's report, and the list of several inputs' reports
+REPORT_TAG, REPORTS_TAG = "mocapgeo-loop-report", "mocapgeo-loop-reports"
+
+
+def loop_report_document(reports: list[dict], several: bool) -> dict:
+    """The --report JSON (docs/formats.md): one input's report, or ``{"loops": [...]}``."""
+    from mocapgeo import __version__
+
+    if several:
+        return {"format": REPORTS_TAG, "version": __version__,
+                "loops": [dict(r, format=REPORT_TAG, version=__version__) for r in reports]}
+    return dict(reports[0], format=REPORT_TAG, version=__version__)
 
 
 def _summary(rep, src: str, r: dict, table: bool) -> None:
@@ -237,10 +256,10 @@ def _summary(rep, src: str, r: dict, table: bool) -> None:
         t.add_row(label, "-" if vb is None else fmt.format(vb),
                   "-" if va is None else fmt.format(va))
 
-    row("pose gap, max (deg, eq. 10)", "pose_gap_max_deg")
-    row("velocity gap (deg/s, eq. 11)", "velocity_gap_deg_s")
+    row("pose gap, max (deg)", "pose_gap_max_deg")
+    row("speed gap (deg/s)", "velocity_gap_deg_s")
     row("seam jerk / median inside", "jerk_ratio", "{:.2f}")
-    row("world gap, max (eq. 12)", "world_gap_max")
+    row("joint position gap, max (heights)", "world_gap_max")
     row("world seam step / median step", "world_step_ratio", "{:.2f}")
     c, root = r["change"], r["root"]
     t.add_row("angle change RMS / max (deg)", "",

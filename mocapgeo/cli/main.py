@@ -36,14 +36,14 @@ COMMANDS = {
 #: one-line help shown by ``mocapgeo --help`` without importing the commands
 SUMMARIES = {
     "info": "Joints, channels, frames, fps and duration of motion files.",
-    "convert": "Convert a motion file (ASF/AMC, BVH) to BVH or AMC.",
-    "loopify": "Make a seamless loop of a motion by projection onto closed curves.",
-    "blend": "Blend two motions along a geodesic (open, closed or motion space).",
-    "mean": "Weighted Karcher mean of several motions.",
-    "distance": "Distance matrix (or nearest neighbours) of motions.",
-    "cluster": "Hierarchical clustering of a distance matrix or of motion files.",
-    "index": "Precompute the curves of a motion database into an .npz index.",
-    "view": "Write one HTML file that plays motions side by side in 3D (offline).",
+    "convert": "Convert motion files (ASF/AMC, BVH) to BVH or AMC.",
+    "loopify": "Make a take loop seamlessly (walk and run cycles).",
+    "blend": "Blend one motion into another (walk into run, 0..1).",
+    "mean": "Average several motions into a typical one.",
+    "distance": "How different motions are: a matrix, or the takes most like one.",
+    "cluster": "Group motions into families (a tree and clusters).",
+    "index": "Prepare a motion library once, for fast distance queries.",
+    "view": "Play motions side by side in 3D in a web browser (one HTML file).",
 }
 
 
@@ -71,12 +71,25 @@ def _available(name: str) -> bool:
     return importlib.util.find_spec(module) is not None
 
 
-@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
+EPILOG = """\b
+Examples:
+  mocapgeo info walk.bvh
+  mocapgeo loopify walk.bvh                 # -> walk_loop.bvh, a seamless loop
+  mocapgeo blend walk.bvh run.bvh -s 0.5    # -> walk_run_s0.50.bvh, a jog
+  mocapgeo COMMAND --help                   # options and examples of a command
+
+Messages go to stderr, data to stdout with -o -.  Exit status: 0 done, 1 an input
+failed (one line: path:line: what is wrong), 2 a usage error (bad option, an output
+that would replace an input)."""
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]},
+             epilog=EPILOG)
 @click.version_option(__version__, prog_name="mocapgeo")
 @click.option("--debug", is_flag=True, help="Show tracebacks for errors.")
 @click.pass_context
 def cli(ctx, debug):
-    """Character animations as points on infinite-dimensional manifolds."""
+    """Loop, blend, average, compare and cluster motion capture (BVH, ASF/AMC)."""
     ctx.ensure_object(dict)
     ctx.obj["debug"] = debug
 

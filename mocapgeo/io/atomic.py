@@ -9,6 +9,17 @@ import tempfile
 from mocapgeo.errors import MocapError
 
 
+def _mode_for(path: str) -> int:
+    """The permission bits of the output: an existing file's own, else what ``open`` would give
+    a new file (0o666 less the umask), not mkstemp's private 0o600."""
+    try:
+        return os.stat(path).st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
 def write_bytes(path: str, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically; ``'-'`` writes to stdout."""
     if str(path) == "-":
@@ -27,7 +38,7 @@ def write_bytes(path: str, data: bytes) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
+        os.chmod(tmp, _mode_for(path))
         os.replace(tmp, path)
     except BaseException as e:
         try:
