@@ -5,7 +5,7 @@ BIN     = $(VENV)/bin
 SAMPLES = data/samples
 OUT    ?= build/demo
 
-.PHONY: venv demo test lint bench paper clean
+.PHONY: venv demo test lint bench paper readme readme-check clean
 
 $(BIN)/mocapgeo: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +25,13 @@ demo: venv
 
 test: venv
 	$(BIN)/pytest -q -rs -p no:cacheprovider tests
+
+# the README's commands, run on data/samples: refresh their outputs in place, or check them
+readme: venv
+	$(BIN)/python tests/readme_blocks.py --write
+
+readme-check: venv
+	$(BIN)/python tests/readme_blocks.py
 
 lint: venv
 	$(BIN)/ruff check mocapgeo tests bench

@@ -1,6 +1,6 @@
 """Benchmark of ``mocapgeo blend``: geodesic blends against linear blending, and speed.
 
-For walk/run pairs of CMU subject 16 (the issue's two and seven more) each take is cut to
+For walk/run pairs of CMU subject 16 (two chosen pairs and seven more) each take is cut to
 one gait cycle and made a loop (as ``blend --space shape`` does); then, at s = 0.25, 0.5,
 0.75, world-space foot skating and jerk, raw and dimensionless (``mocapgeo.blending.quality``),
 of:
@@ -16,12 +16,12 @@ raw / low-passed / dimensionless jerk of all joints and of the foot points, moti
 (mean |v - vbar|).  Ratios are against the worse input, against the linear blend in the same
 run and against the inputs interpolated geometrically (A^(1-s) B^s).
 
-Stages (issue 5: where does the geodesic pipeline add jerk?), on three pairs: B through A's
+Stages (where does the geodesic pipeline add jerk?), on three pairs: B through A's
 grid and back (resampling); A and B each at the blend's duration at their own pace, and at
 the blend's clock (what the alignment warp and clock do to them); the geodesic without path
 straightening (slerp of the projected ends), without the foot fit (geo-raw), without the
-detail split (the SRV geometry on the raw curves, as before session 2), without the band
-limit of its departure from the linear mix (as before session 3), with the lower legs' angles
+detail split (the SRV geometry on the raw curves), without the band
+limit of its departure from the linear mix (the unlimited departure), with the lower legs' angles
 taken from the registration linear mix (the knee diagnosis), with the foot fit (geo); the
 registration-curve and the plain linear blend; where in the loop the largest low-passed jerk
 sits (fraction of the cycle); and the jerk by frequency band, geodesic / registration
@@ -74,7 +74,7 @@ OFFSET_METRICS = ("foot_skating", "jerk", "jerk_dimless", "foot_jerk_dimless", "
 METRICS = ("foot_skating", "skating_H/2", "skating_2H", "foot_skating_take_floor", "foot_slide",
            "jerk", "jerk_smooth", "jerk_dimless", "foot_jerk", "foot_jerk_smooth",
            "foot_jerk_dimless", "motion_speed")
-#: the issue's criteria: geodesic below linear and within 1.1x the worse input
+#: the criteria: geodesic below linear and within 1.1x the worse input
 CRITERIA = ("foot_skating", "jerk", "jerk_smooth", "jerk_dimless", "foot_jerk",
             "foot_jerk_smooth", "foot_jerk_dimless")
 WORSE_INPUT_BOUND = 1.1
@@ -230,8 +230,8 @@ def print_lower_cases(studies: list) -> None:
 
 
 def print_criteria(summary: list, label: str) -> None:
-    """The issue's criteria over the pairs of ``summary`` [(a, b, rows)]."""
-    print(f"== the issue's criteria, {label}: geodesic below linear (mean over s), geodesic "
+    """The criteria over the pairs of ``summary`` [(a, b, rows)]."""
+    print(f"== the criteria, {label}: geodesic below linear (mean over s), geodesic "
           f"within {WORSE_INPUT_BOUND}x the worse input (max over s)")
     for m in CRITERIA:
         col = np.array([rows[m] for _, _, rows in summary])

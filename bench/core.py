@@ -4,7 +4,7 @@ distances (open, and closed over all start points), numba compile times.
 Every ratio is measured in the same run against (a) fdasrsf where it runs (import guarded;
 it crashes or is 2-D only for some operations: reported, not hidden), (b) a plain numpy
 reference written the textbook way (explicit normal basis, loops over coordinates) and,
-for the elastic distances and their accuracy, (c) the session-1 alignment code (polyline
+for the elastic distances and their accuracy, (c) the polyline alignment code (polyline
 action), read from git history at BASELINE_COMMIT, timed alternately
 with the current code in CPU time.
 Data: subject-16 whole takes (n = 62: 59 rotation channels + root translation / 10) resampled
@@ -33,11 +33,11 @@ single_blas_thread()
 import numpy as np
 from _paths import SAMPLES, SUBJECT16
 
-#: the commit whose alignment code (session 1: polyline action) is the speed/accuracy baseline
+#: the commit whose alignment code (the polyline action) is the speed/accuracy baseline
 BASELINE_COMMIT = "736bcbd"
 #: root translation scale (length units per radian) that makes n = 62
 TRANSLATION_SCALE = 10.0
-#: targets of issue 3 at M = 100, one core (seconds per call)
+#: the speed targets at M = 100, one core (seconds per call)
 TARGETS = {"projection": 1e-3, "geodesic": 0.1, "open distance": 2e-3,
            "closed distance": 20e-3}
 #: each timing repeats a call until this much time has passed (seconds) ...
@@ -286,7 +286,7 @@ def smooth_curve(seed: int, m: int, closed: bool, gamma=None):
 
 
 def baseline():
-    """The session-1 alignment module (``reparam`` and its ``_dp``) at BASELINE_COMMIT
+    """The polyline alignment module (``reparam`` and its ``_dp``) at BASELINE_COMMIT
     (:func:`_history.module_at`)."""
     from _history import module_at
 
@@ -317,7 +317,7 @@ def bench_accuracy(ms):
                 b, g = smooth_curve(seed, m, closed), smooth_curve(seed, m, closed, gamma)
                 d_old.append(old.distance(b, g, closed=closed))
                 d_new.append(reparam.distance(b, g, closed=closed))
-            print(f"  {'closed' if closed else 'open  '} M = {m:4d}: session 1 mean "
+            print(f"  {'closed' if closed else 'open  '} M = {m:4d}: baseline mean "
                   f"{np.mean(d_old):.1e} max {np.max(d_old):.1e}   now mean {np.mean(d_new):.1e}"
                   f" max {np.max(d_new):.1e}", flush=True)
 
@@ -332,7 +332,7 @@ def bench_distances(ms, fd, quick):
         pairs = pairs[:3]
     names = sorted({x for pair in pairs for x in pair})
     print(f"\n== elastic distances, symmetric (pair_distance on prepared curves), mean of "
-          f"{len(pairs)} subject-16 pairs, n = 62; CPU time, session-1 code "
+          f"{len(pairs)} subject-16 pairs, n = 62; CPU time, polyline code "
           f"(git {BASELINE_COMMIT}) interleaved")
     for closed in (False, True):
         what = "closed, all start points" if closed else "open"
@@ -350,14 +350,14 @@ def bench_distances(ms, fd, quick):
                 change.append(reparam.pair_distance(*pn) - old.pair_distance(*po))
             ours = float(np.mean(t_new))
             times.append(ours)
-            base = {"session 1": float(np.mean(t_old))}
+            base = {"baseline": float(np.mean(t_old))}
             if fd is not None and m == ms[0] and not (closed and quick):
                 cf, _ = fd
                 a, b = srvs[pairs[0][0]], srvs[pairs[0][1]]
                 base["fdasrsf"] = try_call(cf.elastic_distance_curve, curve_of(a), curve_of(b),
                                            closed=int(closed), rotation=False)
             row(f"{what:24s} M = {m:4d}", ours, base)
-            print(f"  {'':24s} distance now - session 1: mean {np.mean(change):+.1e}, "
+            print(f"  {'':24s} distance now - baseline: mean {np.mean(change):+.1e}, "
                   f"max |.| {np.max(np.abs(change)):.1e}", flush=True)
             if m == ms[0]:
                 check("closed distance" if closed else "open distance", ours)

@@ -38,7 +38,7 @@ from _paths import ROOT, SAMPLES, SHARED
 sys.path.insert(0, str(ROOT))
 SOURCE_BVH = os.path.join(SHARED, "bvh", "cmu-imusim-motionbuilder", "16_15.bvh")
 SAMPLE_AMC = os.path.join(SAMPLES, "16_15.amc")
-#: issue 2's target for reading the 100,000-frame file
+#: the target for reading the 100,000-frame file
 TARGET_S = 1.0
 
 

@@ -16,7 +16,7 @@ as it carries the turn of turning loops, which loopify handles apart):
   its roughness into the fade, a seam fix can put it anywhere; the capture's own spikes cancel);
 - change: RMS and maximum change of the angles against the original window (degrees).
 Speed: loopify of a 500-frame, 62-channel take (median of repeated runs, after a warm-up),
-against the 0.5 s budget of issue 4.
+against a 0.5 s budget.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from mocapgeo.loop.seam import angle_seam
 
 #: the baseline's fade length (seconds)
 FADE_S = 1.0 / 3.0
-#: issue 4's time budget for a 500-frame, 62-channel take (seconds)
+#: the time budget for a 500-frame, 62-channel take (seconds)
 BUDGET_S = 0.5
 #: timing repetitions
 REPEAT = 5

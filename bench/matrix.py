@@ -24,7 +24,7 @@ single_blas_thread()              # one BLAS thread, as the command line runs (b
 import numpy as np
 from _paths import SUBJECT16
 
-#: the speed targets of issue 6 (seconds of wall time for the 58 x 58 matrix at M = 100, -j 2)
+#: the speed targets (seconds of wall time for the 58 x 58 matrix at M = 100, -j 2)
 TARGETS = {"open": 5.0, "shape": 60.0}
 MATRIX_SAMPLES = 100
 BASELINE_PAIRS = {"open": 3, "closed": 1}

@@ -1,4 +1,4 @@
-"""Benchmark of ``mocapgeo mean``: the movement/detail split (issue 5), before and after.
+"""Benchmark of ``mocapgeo mean``: the movement/detail split, with and without.
 
 Sets of CMU subject 16 (six walks, four runs, a walk and a run) are averaged in closed and
 shape space by:
@@ -35,7 +35,7 @@ single_blas_thread()
 import numpy as np
 from _paths import SAMPLES, SUBJECT16
 
-#: the session-2 code (before the split reached the mean)
+#: the code before the split reached the mean
 BASELINE_COMMIT = "7d2dadfade5b26723c592962c96e9c2c20ba07a5"
 WALKS = ("16_15", "16_16", "16_21", "16_22", "16_31", "16_32")
 RUNS = ("16_35", "16_36", "16_45", "16_46")

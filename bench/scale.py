@@ -41,7 +41,7 @@ from _paths import SUBJECT16
 
 #: largest warp amplitude a (|a| < 1/pi keeps the warp increasing)
 WARP = 0.05
-#: targets of issue 7
+#: the speed targets
 SPEEDUP_TARGET = 1.7
 COST_TOLERANCE = 0.10
 

@@ -12,7 +12,7 @@ cut at as many clusters as classes). Writes:
     OUT/subject16.md                   the table (markdown), also printed
     docs/img/subject16_dendrograms.png l2 and shape dendrograms side by side (default linkage)
 
-``--check`` exits 1 unless the geodesic metrics meet issue 6's bar with the default linkage
+``--check`` exits 1 unless the geodesic metrics meet the clustering bar with the default linkage
 (ARI >= 0.90, purity >= 0.95, 1-NN 1.00 on 3 labels, 1-NN >= 0.90 on the fine ones, each
 beating l2).
 """
@@ -34,10 +34,10 @@ from _paths import LABELS, ROOT, SUBJECT16
 FIGURE = ROOT / "docs" / "img" / "subject16_dendrograms.png"
 
 METRICS = ("l2", "open", "closed", "shape")
-#: the metrics the issue's bar applies to, and the linear baseline they must beat
+#: the metrics the clustering bar applies to, and the linear baseline they must beat
 GEODESIC = ("closed", "shape")
 BASELINE = "l2"
-#: issue 6's bar (coarse labels at 3 clusters, default linkage)
+#: the clustering bar (coarse labels at 3 clusters, default linkage)
 BAR = {"ari": 0.90, "purity": 0.95, "nn1": 1.0, "fine_nn1": 0.90}
 #: the two panels of the figure
 FIGURE_METRICS = ("l2", "shape")
@@ -119,7 +119,7 @@ def table(rows, n_fine) -> str:
 
 
 def check(rows, method) -> list[str]:
-    """Failures of the issue's bar for the default linkage ``method`` (empty = all met)."""
+    """Failures of the clustering bar for the default linkage ``method`` (empty = all met)."""
     bad = []
     base = rows.get((BASELINE, method))
     for metric in GEODESIC:
@@ -194,7 +194,7 @@ def main(argv=None) -> int:
     for b in bad:
         print(f"below the bar: {b}", file=sys.stderr)
     if not bad:
-        print(f"issue 6 bar met with {DEFAULT_METHOD} linkage", file=sys.stderr)
+        print(f"clustering bar met with {DEFAULT_METHOD} linkage", file=sys.stderr)
     return 1 if (bad and args.check) else 0
 
 

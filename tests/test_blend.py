@@ -112,8 +112,8 @@ def _yawing_walker(yaw_deg: float, phase: float, frames: int = 240) -> Motion:
 
 def test_blended_root_of_straight_walks_goes_straight_at_their_speed():
     # two takes walking straight at one speed, their pelvis yaw in opposite phase: the
-    # blend's root walks straight at that speed.  Measured in the pelvis frame (as before
-    # issue 5) the two paths wiggle with the yaw, and mixed and integrated with the mixed
+    # blend's root walks straight at that speed.  Measured in the pelvis frame
+    # the two paths wiggle with the yaw, and mixed and integrated with the mixed
     # yaw they do not cancel: the forward speed rippled by 1 - cos(30 deg) = 13 %
     a, b = _yawing_walker(30.0, 0.0), _yawing_walker(30.0, np.pi)
     for s in (0.25, 0.5):
@@ -280,7 +280,7 @@ def test_shape_blend_skates_no_more_than_the_inputs(shape_clips):
     assert max(geo_sk) <= 1.1 * worst
     # smoothness that does not reward moving less: within 1.1 x the rougher input (0.76 here)
     qa, qb = quality.quality(ca.motion), quality.quality(cb.motion)
-    # and, since the detail split (issue 5), the low-passed jerk too (0.81, feet 0.95 here;
+    # and, with the detail split, the low-passed jerk too (0.81, feet 0.95 here;
     # 0.96 and 1.16 without the split)
     for key in ("jerk_dimless", "foot_jerk_dimless", "jerk_smooth", "foot_jerk_smooth"):
         rough = max(qa[key], qb[key])
@@ -309,7 +309,7 @@ def test_shared_walk_run_pair_skating():
         assert q_geo[key] <= 1.1 * max(q_a[key], q_b[key]), key
 
 
-# -- where jerk comes from (issue 5) ------------------------------------------------------------
+# -- where jerk comes from ------------------------------------------------------------------------
 
 def test_detail_split_adds_up_and_keeps_loops():
     rng = np.random.default_rng(5)

@@ -121,3 +121,26 @@ def test_blender_reads_our_files_and_raw_files_like_our_fk(cases, blender_result
                 tip = (pos[FRAMES, i] + rots[i][FRAMES].apply(np.array(end))) @ TO_BLENDER.T
                 worst = max(worst, np.abs(np.array(got["tails"][name]) - tip).max())
         assert worst <= REL_TOL * h, (path, worst / h)
+
+
+def test_the_shipped_import_script_sets_the_files_frame_rate_and_range(tmp_path):
+    """mocapgeo/blender_import.py in a real Blender: a 120 fps loop gets a 120 fps scene whose
+    range is the loop's frames (not Blender's 24 fps and 1..250)."""
+    import sys
+
+    from mocapgeo.io import save
+
+    loop = tmp_path / "walk_loop.bvh"
+    save(load(str(SAMPLES / "16_15.amc")), str(loop), "bvh")
+    frames = load(str(loop)).n_frames
+    script = subprocess.run([sys.executable, "-m", "mocapgeo.blender_import", "--path"],
+                            capture_output=True, text=True, check=True).stdout.strip()
+    summary = tmp_path / "summary.json"
+    r = subprocess.run([BLENDER, "-b", "--factory-startup", "--python", script, "--", str(loop),
+                        "--cyclic", "--summary", str(summary)], capture_output=True, text=True,
+                       check=False, timeout=BLENDER_TIMEOUT_S)
+    assert r.returncode == 0, r.stderr[-2000:]
+    info = json.loads(summary.read_text())
+    assert info["fps"] == pytest.approx(120.0, abs=0.01)   # Frame Time 0.008333
+    assert (info["frame_start"], info["frame_end"]) == (1, frames)
+    assert len(info["armatures"]) == 1

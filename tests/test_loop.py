@@ -1,7 +1,7 @@
 """loopify library: window search, seam ramp, root motion, closure and seam quality.
 
 Synthetic gaits (exact period, known travel and turn) test the parts; the samples and the
-shared walks, runs and other tools' BVH files test the issue's acceptance numbers.
+shared walks, runs and other tools' BVH files test the acceptance numbers.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from mocapgeo.loop.window import Window, cycle_period, find_window, lag_differen
 from mocapgeo.body.kinematics import local_rotations, world_positions
 from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
 
-# acceptance numbers of issue 4
+# acceptance numbers of loopify
 POSE_GAP = 1e-6          # rad, every angle
 JERK_RATIO = 1.25        # seam velocity change / median inside
 RMS_CHANGE = 2.0         # degrees
@@ -190,7 +190,7 @@ def _played_seam(motion: Motion):
 
 
 def check_loop(original: Motion, result):
-    """The issue's acceptance checks on a LoopResult."""
+    """The acceptance checks on a LoopResult."""
     r = result.report
     out = result.motion
     m = result.window.n_frames

@@ -1,4 +1,4 @@
-"""Means of motions with the movement/detail split (issue 5): exactness, the Karcher
+"""Means of motions with the movement/detail split: exactness, the Karcher
 property on the movements, weights, and the split's effect on real takes."""
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ def _dist(a, b, closed):
 
 @pytest.mark.parametrize(("space", "m"), [("open", 80), ("closed", 40)])
 def test_mean_of_movements_is_closer_than_any_member(trio, space, m):
-    """Issue 5's check on the curve level, with the split: the mean's sum of squared
+    """The check on the curve level, with the split: the mean's sum of squared
     distances to the movements is below every member's."""
     closed = space == "closed"
     res = mn.mean_motion(trio, space=space, samples=m)
@@ -177,7 +177,7 @@ def test_walk_mean_jerk_within_its_inputs():
 
 def test_shape_mean_of_walk_and_run_within_its_inputs(trio):
     """On the shipped samples: the motion-space mean of the walk and the run skates and jerks
-    (low-passed and dimensionless) no more than 1.1x the worse input (session 2's mean, on raw
+    (low-passed and dimensionless) no more than 1.1x the worse input (a mean on raw
     curves and unsmoothed warps: 1.9x on smooth jerk, 0.93x on skating, bench/mean.py)."""
     walk, run, _ = trio
     res = mn.mean_motion([walk, run], space="shape")

@@ -11,12 +11,12 @@ from hypothesis import strategies as st
 from mocapgeo.manifold import _dp, curves, reparam, sphere
 from mocapgeo.manifold import closed as cc
 
-#: the accuracy the issue asks of d(c, c o phi) at M = 100 (radians), for every curve sampled
+#: the accuracy asked of d(c, c o phi) at M = 100 (radians), for every curve sampled
 #: from a continuous c o gamma, and on average
 RECOVERY_TOL = 5e-3
 SAMPLED_TOL = 5e-3
 #: what the spline action reaches at M = 100: at most 6.6e-6 over 120 random curves, warps and
-#: shifts (the polyline action of session 1 left 3e-3 on average, 6e-3 at most)
+#: shifts (the polyline action left 3e-3 on average, 6e-3 at most)
 SPLINE_TOL = 1e-4
 #: the recovery error falls at least like M^-RATE (measured: about M^-3.5) from M = 25 to 50,
 #: when it is at least RATE_FLOOR at M = 25 (below, the arccos floor 1.5e-8 gets near at M = 50)
@@ -333,7 +333,7 @@ def test_recovery_improves_with_m(closed):
 @settings(deadline=None, max_examples=6)
 @given(seeds, dims, st.floats(-0.6, 0.6), st.floats(0.0, 1.0), st.booleans())
 def test_recovery_falls_much_faster_than_one_over_m(seed, n, a, s, closed):
-    """The spline action's error is far below the issue's bound and falls like a high power
+    """The spline action's error is far below the bound and falls like a high power
     of 1/M (the polyline action's fell like 1/M)."""
     c = SmoothCurve(seed, n, closed)
     gamma = circle_map(a, s) if closed else open_warp(a, 1)

@@ -1,4 +1,4 @@
-"""Experiment (issue 5, session 3): how smooth must a blend's warp be, and what is left?
+"""Experiment: how smooth must a blend's warp be, and what is left?
 
 For the 9 walk/run pairs of ``bench/blend.py`` (shape space, s = 0.25/0.5/0.75) and each
 warp smoothing in ``WIDTHS`` (periods; 1.0 leaves the start shift only), this prints, with the
@@ -9,7 +9,7 @@ band limit of ``blend.blend_curve`` in place:
 - on four pairs, phi' (B's playback speed against A's) and how much jerkier each input gets
   when played at the s = 0.5 blend's clock instead of its own pace (DJ, smooth jerk).
 
-Result (final tree): at 0.03 (session 2) phi' spans 0.16-2.1 and the clock makes the inputs
+Result (final tree): at 0.03 (the former smoothing) phi' spans 0.16-2.1 and the clock makes the inputs
 1.2-2.0x as jerky per unit of movement (1.4-2.4x smooth jerk); at 0.08 phi' spans 0.56-1.4 and
 the clock adds at most 1.06x (1.13x).  Below linear on DJ: 0.03: 5/9, 0.08: 6/9 (the other
 three 1.03-1.06x), 1.0: 6/9 (1.01-1.04x), but then the worst foot skating is 1.37x the worse

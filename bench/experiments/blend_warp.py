@@ -1,4 +1,4 @@
-"""Experiment (issue 5, stage b): does a band-limited alignment warp make blends less jerky?
+"""Experiment: does a band-limited alignment warp make blends less jerky?
 
 Result (9 walk/run pairs of subject 16, shape space, s = 0.25/0.5/0.75, measured before the
 movement/detail split of ``mocapgeo.blending.blend``; printed by

@@ -1,4 +1,4 @@
-"""Experiment (issue 6): do walks and runs of subjects never seen cluster?  A proxy from subject 16.
+"""Experiment: do walks and runs of subjects never seen cluster?  A proxy from subject 16.
 
     python bench/experiments/cross_subject.py [--subjects 3] [--takes 12] [-M 100]
         [--metrics l2,open,closed,shape] [--features euler,rotvec] [--plain]
@@ -77,7 +77,7 @@ CROP = 0.1
 WARP = 0.3
 #: the take's displacement on the floor (ASF length units, each of x and z)
 FLOOR_SHIFT = 100.0
-#: the labels compared (the issue's check is walks and runs)
+#: the labels compared (the check is walks and runs)
 CLASSES = ("walk", "run")
 SUBJECT_NAMES = "ABCDEFGH"
 #: frames kept for a half-rate (60 fps) subject: every FRAME_STEP-th of the 120 fps take

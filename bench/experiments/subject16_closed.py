@@ -1,4 +1,4 @@
-"""Experiment: why the unaligned `closed` metric is at chance on subject 16 (issue 6), with evidence.
+"""Experiment: why the unaligned `closed` metric is at chance on subject 16, with evidence.
 
     python bench/experiments/subject16_closed.py [-M 100] [-j N] [--cache DIR] [--shape]
         [--out FILE]

@@ -1,4 +1,4 @@
-"""Does `closed` work on one canonical gait cycle per take?  (issue 6: the paper's C^c metric)
+"""Does `closed` work on one canonical gait cycle per take?  (the paper's C^c metric)
 
 Whole takes rescaled to [0, 1] hold different numbers of steps at different phases, so their
 projected SRVs are nearly orthogonal (subject16_closed.py).  Here each take is cut to one gait

@@ -1,4 +1,4 @@
-"""Experiment: how much weight should the root's heading channel get (subject 16, issue 6)?
+"""Experiment: how much weight should the root's heading channel get (subject 16)?
 
     python bench/experiments/subject16_heading.py [-w W ...] [--metrics shape,...]
         [--channels rotations,joints] [-j N] [--cache DIR] [--out FILE]

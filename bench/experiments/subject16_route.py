@@ -1,4 +1,4 @@
-"""Experiment: the route term's weight on subject 16 (issue 6's fine labels), cross-validated.
+"""Experiment: the route term's weight on subject 16 (the fine labels), cross-validated.
 
     python bench/experiments/subject16_route.py [--metric shape] [-H 0 5] [-w 0 0.1 ...]
         [-j N] [--cache DIR] [--verify] [--out FILE]

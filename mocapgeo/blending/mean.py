@@ -84,8 +84,8 @@ def mean_motion(motions: list[Motion], weights=None, space: str = "open",
     fit_feet: correct the root path so feet on the ground do not slide (as for blends);
     linear: the baseline, the weighted average of the curves (joint angles, tilt, height) at
     the aligned times the geodesic mean finds, with the same clock; split: the geometry on
-    the movements with the details averaged linearly (False: on the raw curves, as before
-    issue 5).  The report's distances are those of the mean to the inputs' movements.
+    the movements with the details averaged linearly (False: on the raw
+    curves).  The report's distances are those of the mean to the inputs' movements.
     """
     from mocapgeo.manifold import closed as cc
     from mocapgeo.manifold import mean as km

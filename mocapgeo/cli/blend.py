@@ -13,6 +13,7 @@ from mocapgeo.cli.common import (
     examples,
     force_option,
     is_folder,
+    kernels_notice,
     make_folders,
     motion_format,
     motion_format_option,
@@ -228,6 +229,7 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
     from mocapgeo.io import save
 
     fmts = [fmt] * len(dsts)
+    kernels_notice(rep)
     a = _load(a_path, asf)
     b = _load(b_path, asf)
     chosen = _space(space, a, b, rep)
@@ -269,9 +271,12 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
     if plot_path:
         from mocapgeo.plot.blend import plot_blend
 
-        rows = [("A (s = 0)", ends[0])]
+        name_a, name_b = (os.path.basename(p) if p != "-" else "stdin" for p in (a_path, b_path))
+        rows = [(f"A = {name_a} (s = 0)", ends[0])]
         rows += [(f"s = {_s_text(s)}", mo) for s, mo in zip(s_list, res.motions)]
-        plot_blend(rows + [("B (s = 1)", ends[1])], plot_path)
+        how = "linear blend" if linear else f"{chosen} blend"
+        plot_blend(rows + [(f"B = {name_b} (s = 1)", ends[1])], plot_path,
+                   title=f"{name_a} -> {name_b}: {how}")
     if html_path:
         from mocapgeo.view.html import write
         from mocapgeo.view.pages import blend_page
@@ -340,6 +345,7 @@ def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, li
     refuse_inputs_as_outputs([("-o", output), ("--report", report_path), ("--html", html_path)],
                              paths, asf, force)
     make_folders([output, report_path, html_path])
+    kernels_notice(rep)
     motions = [_load(p, asf) for p in paths]
     chosen = space
     if space == "auto":

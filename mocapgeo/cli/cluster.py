@@ -11,6 +11,7 @@ from mocapgeo.cli.common import (
     examples,
     expand_inputs,
     force_option,
+    kernels_notice,
     make_folders,
     refuse_inputs_as_outputs,
     reporter,
@@ -121,8 +122,11 @@ def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tr
     if plot_path:
         from mocapgeo.plot.cluster import save_cluster_figure
 
-        title = f"{dm.metric or 'distance'}, {method} linkage"
-        save_cluster_figure(plot_path, result, dm.matrix, title=title)
+        what = "stdin" if source == "<stdin>" else (
+            f"{len(dm.names)} motions" if source == "motions" else os.path.basename(source))
+        title = (f"{what}: {dm.metric or 'distance'} distances, {method} linkage, "
+                 f"{result.k} cluster{'s' if result.k != 1 else ''}")
+        save_cluster_figure(plot_path, result, dm.matrix, title=title, metric=dm.metric or "")
     if html_path:
         from mocapgeo.view.html import write
         from mocapgeo.view.pages import cluster_page
@@ -175,6 +179,8 @@ def _read_inputs(ctx, inputs, distance_args, rep):
     paths = expand_inputs(inputs, extensions=(".amc", ".bvh", ".npz"))
     if len(paths) < 2 and not paths[0].lower().endswith(".npz"):
         raise MocapError("clustering needs at least 2 motions", paths[0])
+    if distance_args["metric"] != "l2":
+        kernels_notice(rep)
     return _motions_matrix(paths, distance_args, rep), "motions"
 
 

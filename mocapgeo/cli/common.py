@@ -45,10 +45,84 @@ class Reporter:
     def progress_enabled(self) -> bool:
         return self.verbosity >= 0 and sys.stderr.isatty()
 
+    def table(self, title: str, header: tuple[str, ...], rows: list[tuple[str, ...]]) -> None:
+        """A table on stderr: rich on a terminal, plain aligned text otherwise (logs, pipes);
+        the columns after the first are right-aligned."""
+        if self.verbosity < 0:
+            return
+        if sys.stderr.isatty():
+            from rich.table import Table
+
+            t = Table(title=title, show_edge=False, header_style="bold")
+            t.add_column(header[0])
+            for h in header[1:]:
+                t.add_column(h, justify="right")
+            for r in rows:
+                t.add_row(*r)
+            self.console().print(t)
+            return
+        widths = [max(len(str(x)) for x in col) for col in zip(header, *rows)]
+        click.echo(f"{title}:", err=True)
+        for r in (header, *rows):
+            cells = [str(r[0]).ljust(widths[0])] + [str(x).rjust(w)
+                                                    for x, w in zip(r[1:], widths[1:])]
+            click.echo("  " + "  ".join(cells).rstrip(), err=True)
+
+    def summary(self, text: str) -> None:
+        """The closing line of a long command, for logs: shown when stderr is not a terminal
+        (a terminal saw the progress bar)."""
+        if self.verbosity >= 0 and not sys.stderr.isatty():
+            click.echo(f"mocapgeo: {text}", err=True)
+
 
 def examples(*lines: str) -> str:
     """A click epilog: 'Examples:' and the command lines as given (``\\b``: not re-wrapped)."""
     return "\b\nExamples:\n" + "\n".join("  " + ln for ln in lines)
+
+
+#: the numba kernels of the alignment (compiled on first use, then cached by numba)
+KERNELS = "mocapgeo.manifold._dp"
+#: kernels whose compilation is most of the first run's wait
+SLOW_KERNELS = ("dp_warp_kernel", "warp_objective")
+
+
+def kernels_cached(module: str = KERNELS, kernels: Iterable[str] = SLOW_KERNELS) -> bool:
+    """Whether numba's cache holds an index (``<module>.<kernel>-<line>.py311.nbi``) newer than
+    the kernels' source for each of ``kernels``, in any place numba keeps it: ``__pycache__``
+    beside the source, ``$NUMBA_CACHE_DIR`` or the user's cache folder."""
+    import importlib.util
+
+    spec = importlib.util.find_spec(module)
+    if spec is None or not spec.origin:
+        return True
+    source = spec.origin
+    base = os.path.splitext(os.path.basename(source))[0]
+    try:
+        stamp = os.stat(source).st_mtime
+    except OSError:
+        return True
+    tag = f"py{sys.version_info.major}{sys.version_info.minor}"
+    roots = [os.path.join(os.path.dirname(source), "__pycache__")]
+    roots += [r for r in (os.environ.get("NUMBA_CACHE_DIR"),
+                          os.path.join(os.path.expanduser("~"), ".cache", "numba")) if r]
+    for kernel in kernels:
+        found = False
+        for root in roots:
+            pattern = os.path.join(glob.escape(root), "**", f"{base}.{kernel}-*.{tag}.nbi")
+            if any(os.path.getmtime(p) >= stamp
+                   for p in glob.glob(pattern, recursive=True)):
+                found = True
+                break
+        if not found:
+            return False
+    return True
+
+
+def kernels_notice(rep: Reporter) -> None:
+    """One line on stderr before the first run compiles the alignment kernels (a wait of
+    about 20 s that would otherwise look like a hang)."""
+    if rep.verbosity >= 0 and not kernels_cached():
+        rep.note("mocapgeo: compiling kernels (first run only, ~20 s)")
 
 
 def verbosity_options(f):

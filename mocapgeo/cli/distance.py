@@ -113,6 +113,7 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
     from mocapgeo import __version__
     from mocapgeo.cli.common import (
         expand_inputs,
+        kernels_notice,
         make_folders,
         n_jobs,
         refuse_inputs_as_outputs,
@@ -134,6 +135,8 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
         raise click.UsageError(f"-o {output}: {e.message}") from None
     refuse_inputs_as_outputs([("-o", output)], paths + ([query] if query else []), asf, force)
     make_folders([output])
+    if metric != "l2":
+        kernels_notice(rep)
     on_error = rep.error if keep_going else None
     workers = n_jobs(jobs)
     t0 = time.perf_counter()
@@ -157,6 +160,8 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
         f"{len(dm.names)} x {len(dm.names)} {metric} matrix"
     where = f"{workers} worker(s)" if scheduler in (None, "local") else f"Dask at {scheduler}"
     rep.detail(f"{what} in {time.perf_counter() - t0:.2f} s with {where}")
+    rep.summary(f"{what} in {time.perf_counter() - t0:.1f} s -> "
+                f"{'stdout' if output == '-' else output}")
     if rep.failures:
         rep.note(f"mocapgeo: {len(rep.failures)} input(s) failed and were left out")
         return 1
@@ -181,11 +186,13 @@ def index(inputs, samples, channels, root_weight, heading_weight, route_weight, 
     rerun reads only the files that are new or changed.
     """
     import os
+    import time
 
     from mocapgeo.cli.common import expand_inputs
     from mocapgeo.errors import MocapError
     from mocapgeo.library import dataset
 
+    t0 = time.perf_counter()
     rep = reporter(quiet, verbose)
     if not output.lower().endswith(".npz"):
         raise click.BadParameter("the index must be an .npz file", param_hint="-o/--output")
@@ -217,7 +224,8 @@ def index(inputs, samples, channels, root_weight, heading_weight, route_weight, 
         norms = search.norms_for(cs, stored)
     dataset.save_index(cs, output, shape_norms=norms)
     reused = 0 if old is None else len(set(old.keys) & set(cs.keys))
-    rep.note(f"indexed {len(cs)} motions ({reused} reused, {len(cs) - reused} read) -> {output}")
+    rep.note(f"indexed {len(cs)} motions ({reused} reused, {len(cs) - reused} read) in "
+             f"{time.perf_counter() - t0:.1f} s -> {output}")
     if rep.failures:
         return 1
     return 0

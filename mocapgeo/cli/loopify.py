@@ -77,7 +77,7 @@ def process(src: str, opts: dict) -> dict:
     if opts["plot"]:
         from mocapgeo.plot.loop import plot_loop
 
-        plot_loop(motion, result, opts["plot"])
+        plot_loop(motion, result, opts["plot"], source=src)
     if opts["html"]:
         from mocapgeo.view.html import write
         from mocapgeo.view.pages import loop_page
@@ -139,7 +139,9 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
     --in-place removes them.
     """
     import json
+    import time
 
+    t0 = time.perf_counter()
     rep = reporter(quiet, verbose)
     paths = expand_inputs(inputs)
     several = len(paths) > 1
@@ -202,6 +204,9 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
 
         write_text(report_path, json.dumps(loop_report_document(reports, several), indent=2)
                    + "\n")
+    if several:
+        rep.summary(f"looped {len(reports)} of {len(paths)} inputs in "
+                    f"{time.perf_counter() - t0:.1f} s")
     if rep.failures:
         if several:
             rep.note(f"mocapgeo: {len(rep.failures)} of {len(paths)} inputs failed")
@@ -236,35 +241,29 @@ def loop_report_document(reports: list[dict], several: bool) -> dict:
 
 
 def _summary(rep, src: str, r: dict, table: bool) -> None:
-    """One line per input, and the before/after table (rich, on stderr)."""
+    """One line per input, and the before/after table on stderr (rich on a terminal, plain
+    text in a log)."""
     w = r["window"]
     cyc = f", {w['cycles']} cycle{'s' if w['cycles'] != 1 else ''}" if w["cycles"] else ""
     rep.note(f"{src}: loop of frames {w['start']}..{w['end'] - 1} ({w['frames']} frames, "
              f"{w['seconds']:.3g} s{cyc}, {w['chosen']}) -> {r['output']}")
     if not table or rep.verbosity < 0:
         return
-    from rich.table import Table
-
-    t = Table(title="seam", show_edge=False, header_style="bold")
-    t.add_column("measure")
-    t.add_column("before", justify="right")
-    t.add_column("after", justify="right")
     b, a = r["before"], r["after"]
 
     def row(label, key, fmt="{:.3g}"):
         vb, va = b[key], a[key]
-        t.add_row(label, "-" if vb is None else fmt.format(vb),
-                  "-" if va is None else fmt.format(va))
+        return (label, "-" if vb is None else fmt.format(vb),
+                "-" if va is None else fmt.format(va))
 
-    row("pose gap, max (deg)", "pose_gap_max_deg")
-    row("speed gap (deg/s)", "velocity_gap_deg_s")
-    row("seam jerk / median inside", "jerk_ratio", "{:.2f}")
-    row("joint position gap, max (heights)", "world_gap_max")
-    row("world seam step / median step", "world_step_ratio", "{:.2f}")
     c, root = r["change"], r["root"]
-    t.add_row("angle change RMS / max (deg)", "",
-              f"{c['rms_deg']:.2f} / {c['max_deg']:.2f}")
     dx, dz = root["displacement"]
-    t.add_row("root per cycle (x, z; turn deg)", "",
-              f"{dx:.4g}, {dz:.4g}; {root['turn_deg']:.3g}")
-    rep.console().print(t)
+    rows = [row("pose gap, max (deg)", "pose_gap_max_deg"),
+            row("speed gap (deg/s)", "velocity_gap_deg_s"),
+            row("seam jerk / median inside", "jerk_ratio", "{:.2f}"),
+            row("joint position gap, max (heights)", "world_gap_max"),
+            row("joint seam step / median step", "world_step_ratio", "{:.2f}"),
+            ("angle change RMS / max (deg)", "", f"{c['rms_deg']:.2f} / {c['max_deg']:.2f}"),
+            ("root per cycle (x, z; turn deg)", "",
+             f"{dx:.4g}, {dz:.4g}; {root['turn_deg']:.3g}")]
+    rep.table("seam", ("measure", "before", "after"), rows)

@@ -88,17 +88,51 @@ def draw_dendrogram(ax, c, title: str = "") -> list[int]:
     d = dendrogram(c.Z, ax=ax, orientation="right", labels=list(c.names),
                    link_color_func=_link_colour_func(c), leaf_font_size=LEAF_FONT_SIZE)
     order = [int(i) for i in d["leaves"]]
+    _draw_cut(ax, c, order)
     if c.labels is not None:
         colours = label_colours(c.labels)
         for tick, i in zip(ax.get_yticklabels(), order):
             tick.set_color(colours[c.labels[i]])
         handles = [_patch(colour, lab) for lab, colour in colours.items()]
+        handles += [h for h in ax.get_legend_handles_labels()[0]]
         ax.legend(handles=handles, loc="upper right", fontsize=LEAF_FONT_SIZE, frameon=False)
-    ax.set_xlabel("merge height")
+    elif ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper right", fontsize=LEAF_FONT_SIZE, frameon=False)
+    ax.set_xlabel("distance at which the branches merge")
     ax.set_title(title, fontsize=9)
     for side in ("top", "right"):
         ax.spines[side].set_visible(False)
     return order
+
+
+def cut_height(c) -> float | None:
+    """Where the tree is cut: the threshold asked for, else halfway between the last merge
+    inside a cluster and the first merge above the cut (None when nothing is cut)."""
+    heights = np.asarray(c.Z[:, 2], dtype=np.float64)
+    n = len(c.names)
+    if c.threshold is not None:
+        return float(c.threshold)
+    if c.k < 2 or n < 2:
+        return None
+    inside = float(heights[n - c.k - 1]) if c.k < n else 0.0   # merges 0 .. n-k-1 are inside
+    return 0.5 * (inside + float(heights[n - c.k]))
+
+
+def _draw_cut(ax, c, order: list[int]) -> None:
+    """The cut as a dashed line (in the legend) and each cluster's number beside its leaves."""
+    cut = cut_height(c)
+    if cut is None:
+        return
+    ax.axvline(cut, color="C3", linestyle="--", linewidth=0.9,
+               label=f"cut: {c.k} cluster{'s' if c.k != 1 else ''}")
+    # scipy places leaf i (bottom to top) at y = 10 i + 5
+    where = {item: 10 * i + 5 for i, item in enumerate(order)}
+    for k in range(1, c.k + 1):
+        ys = [where[i] for i in range(len(c.names)) if int(c.clusters[i]) == k]
+        ax.text(cut, float(np.mean(ys)), f" {k} ", color="white", fontsize=7, ha="center",
+                va="center", fontweight="bold",
+                bbox={"boxstyle": "round,pad=0.2", "facecolor": _cluster_colours(c)[k],
+                      "edgecolor": "none"})
 
 
 def _patch(colour: str, label: str):
@@ -111,22 +145,31 @@ def _height(n: int) -> float:
     return max(MIN_HEIGHT, INCH_PER_LEAF * n + 1.5)
 
 
-def save_cluster_figure(path: str, c, D: np.ndarray, title: str = "") -> None:
-    """Dendrogram of ``c`` beside the (N, N) matrix ``D`` with rows and columns in leaf order."""
+def save_cluster_figure(path: str, c, D: np.ndarray, title: str = "",
+                        metric: str = "") -> None:
+    """Dendrogram of ``c`` beside the (N, N) matrix ``D`` with rows and columns in leaf order;
+    ``title`` above both (e.g. the source and the linkage), ``metric`` names the colour bar."""
     Figure = _matplotlib()
     n = len(c.names)
     fig = Figure(figsize=(DENDROGRAM_WIDTH + HEATMAP_WIDTH, _height(n)), dpi=DPI)
     ax_tree, ax_map = fig.subplots(1, 2, width_ratios=[DENDROGRAM_WIDTH, HEATMAP_WIDTH])
-    order = draw_dendrogram(ax_tree, c, title)
+    order = draw_dendrogram(ax_tree, c, "tree (leaves: motions)")
     M = np.asarray(D, dtype=np.float64)[np.ix_(order, order)]
     off = M[~np.eye(n, dtype=bool)]  # colour range of the pairs, not of the zero diagonal
-    im = ax_map.imshow(M, origin="lower", cmap="viridis", interpolation="nearest",
+    import matplotlib
+
+    cmap = matplotlib.colormaps["viridis"].with_extremes(bad="white")  # the diagonal
+    shown = np.ma.masked_array(M, mask=np.eye(n, dtype=bool))
+    im = ax_map.imshow(shown, origin="lower", cmap=cmap, interpolation="nearest",
                        aspect="auto", vmin=float(off.min()), vmax=float(off.max()))
-    ax_map.set_xticks(range(n), [c.names[i] for i in order], rotation=90,
-                      fontsize=LEAF_FONT_SIZE)
-    ax_map.set_yticks([])
-    ax_map.set_title("distances, ordered by the tree", fontsize=9)
-    fig.colorbar(im, ax=ax_map, fraction=0.04, pad=0.02)
+    leaf_names = [c.names[i] for i in order]
+    ax_map.set_xticks(range(n), leaf_names, rotation=90, fontsize=LEAF_FONT_SIZE)
+    ax_map.set_yticks(range(n), leaf_names, fontsize=LEAF_FONT_SIZE)
+    ax_map.set_title("distances between the motions, in the tree's order", fontsize=9)
+    bar = fig.colorbar(im, ax=ax_map, fraction=0.04, pad=0.02)
+    bar.set_label(f"{metric} distance" if metric else "distance", fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
 

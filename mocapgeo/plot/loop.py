@@ -1,14 +1,16 @@
 """The loopify figure: joint angles over two repetitions, and the seam as stick figures.
 
-Top: the channels with the largest seam gaps, played twice, before (original window, grey)
-and after (loop, colour), the seam marked.  Below: stick figures of the frames around the
-seam as played in a loop, before and after, in place (travel removed), like the paper's
-Figs. 3 and 4.
+Title: the file, the loop's frames and the largest pose gap at the seam before and after.
+Top: the channels with the largest seam gaps, played twice, before (the take's frames, grey)
+and after (the loop, colour), the seam marked and in the legend.  Below: stick figures of
+the frames around the seam as played in a loop, before and after, in place (travel removed),
+the seam marked.
 """
 
 from __future__ import annotations
 
 import io
+import os
 
 import numpy as np
 
@@ -20,8 +22,9 @@ STRIP_FRAMES = 4
 STRIP_STEP = 3
 
 
-def plot_loop(motion, result, path: str) -> None:
-    """Write the figure of ``result`` (a LoopResult of ``motion``) as PNG to ``path``."""
+def plot_loop(motion, result, path: str, source: str = "") -> None:
+    """Write the figure of ``result`` (a LoopResult of ``motion``, read from the file
+    ``source``) as PNG to ``path``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -45,15 +48,18 @@ def plot_loop(motion, result, path: str) -> None:
         ax = fig.add_subplot(grid[n // 2, n % 2])
         twice_b = np.concatenate([before[:m, ch], before[:m + 1, ch]])
         twice_a = np.concatenate([after[:m, ch], after[:m + 1, ch]])
-        ax.plot(t, np.rad2deg(twice_b), color="0.6", linewidth=1.0, label="before")
-        ax.plot(t, np.rad2deg(twice_a), color="C0", linewidth=1.2, label="after")
-        ax.axvline(m * motion.frame_time, color="C3", linewidth=0.8, linestyle=":")
-        ax.set_title(names[n], fontsize=8)
+        ax.plot(t, np.rad2deg(twice_b), color="0.6", linewidth=1.0,
+                label="before (the take's frames)")
+        ax.plot(t, np.rad2deg(twice_a), color="C0", linewidth=1.2, label="after (the loop)")
+        ax.axvline(m * motion.frame_time, color="C3", linewidth=0.9, linestyle=":",
+                   label="seam (last frame -> frame 0)")
+        ax.set_title(f"{names[n]} (gap at the seam before: {gaps[ch] * 180 / np.pi:.2g} deg)",
+                     fontsize=8)
         ax.tick_params(labelsize=7)
         if n == 0:
-            ax.legend(fontsize=7, frameon=False)
-        ax.set_xlabel("s", fontsize=7)
-        ax.set_ylabel("deg", fontsize=7)
+            ax.legend(fontsize=7, frameon=False, loc="best")
+        ax.set_xlabel("time, loop played twice (s)", fontsize=7)
+        ax.set_ylabel("joint angle (deg)", fontsize=7)
     ip_before, ip_after = in_place_motions(motion, result)
     parents = point_parents(motion.skeleton)
     travel = np.asarray(result.split.displacement, dtype=np.float64)
@@ -64,10 +70,30 @@ def plot_loop(motion, result, path: str) -> None:
                                               (ip_after, "after", "C0")]):
         ax = fig.add_subplot(grid[CHANNELS_SHOWN // 2 + row, :])
         pos = world_positions(ip)
-        draw_strip(ax, pos, parents, seam, color=color, labels=seam, direction=direction)
-        ax.set_title(f"{label}: frames around the seam (loop played twice)", fontsize=8)
+        end = draw_strip(ax, pos, parents, seam, color=color, labels=seam, direction=direction)
+        seam_x = (STRIP_FRAMES - 0.5) * end / len(seam)   # between frame m - step and 0
+        ax.axvline(seam_x, color="C3", linewidth=0.9, linestyle=":")
+        ax.set_title(f"{label}: the frames around the seam (red dots), every {STRIP_STEP} "
+                     "frames, numbered as in the loop", fontsize=8)
+    rep = result.report
+    w, gap_b, gap_a = rep["window"], rep["before"], rep["after"]
+    name = os.path.basename(source) if source else "motion"
+    fig.suptitle(f"{name}: loop of frames {w['start']}..{w['end'] - 1} ({w['frames']} frames, "
+                 f"{w['seconds']:.2f} s); largest pose gap at the seam "
+                 f"{_deg(gap_b['pose_gap_max_deg'])} -> {_deg(gap_a['pose_gap_max_deg'])} deg",
+                 fontsize=9)
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", metadata={"Software": None})
     plt.close(fig)
     write_bytes(path, buf.getvalue())
+
+
+#: a pose gap below this (degrees) is printed as 0 in the title
+ZERO_DEG = 1e-6
+
+
+def _deg(value) -> str:
+    if value is None:
+        return "-"
+    return "0" if abs(value) < ZERO_DEG else f"{value:.2g}"
