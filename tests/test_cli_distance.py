@@ -86,7 +86,7 @@ def test_bad_inputs_one_line_no_output(tmp_path):
     r = run("distance", *SAMPLE_FILES, "--metric", "nope")
     assert r.returncode == 2
     r = run("distance", *SAMPLE_FILES, "-o", tmp_path / "d.txt")
-    assert r.returncode == 1 and "extension" in r.stderr
+    assert r.returncode == 2 and "extension" in r.stderr and "d.txt" in r.stderr
     assert "Traceback" not in r.stderr
 
 

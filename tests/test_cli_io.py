@@ -102,7 +102,7 @@ def test_missing_input_and_usage_errors(tmp_path):
     assert proc.returncode == 2 and not (tmp_path / "one.bvh").exists()
     proc = run("convert", SAMPLE_AMCS[0], "-o", tmp_path / "x.txt")
     assert proc.returncode == 2 and "Traceback" not in proc.stderr.decode()
-    assert run("convert", SAMPLE_AMCS[0]).returncode == 2  # -o is required
+    assert run("convert").returncode == 2  # no input
 
 
 # -- convert ---------------------------------------------------------------------------------------
