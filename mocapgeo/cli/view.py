@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import click
 
-from mocapgeo.cli.common import asf_option, expand_inputs, reporter, verbosity_options
+from mocapgeo.cli.common import (
+    asf_option,
+    examples,
+    expand_inputs,
+    force_option,
+    make_folders,
+    refuse_inputs_as_outputs,
+    reporter,
+    verbosity_options,
+)
 
 #: the page written without -o
 DEFAULT_OUTPUT = "view.html"
@@ -17,7 +26,9 @@ def sync_option(f):
                              "stretches every take to one period (default: the page's).")(f)
 
 
-@click.command("view")
+@click.command("view", epilog=examples(
+    "mocapgeo view walk.bvh run.bvh                  # -> view.html, open it in a browser",
+    "mocapgeo view takes/ -o takes.html --sync normalized --trails"))
 @click.argument("inputs", nargs=-1, required=True)
 @click.option("-o", "--output", default=DEFAULT_OUTPUT, show_default=True,
               help="The HTML file to write.")
@@ -25,8 +36,9 @@ def sync_option(f):
 @sync_option
 @click.option("--trails", is_flag=True, help="Show the foot trails at first.")
 @click.option("--title", help="Page title (default: the file names).")
+@force_option
 @verbosity_options
-def view(inputs, output, asf, sync, trails, title, quiet, verbose):
+def view(inputs, output, asf, sync, trails, title, force, quiet, verbose):
     """Write one HTML file that plays motion files (ASF/AMC, BVH; files, folders, globs) side
     by side in 3D: orbit/zoom/pan camera, play, scrub, speed, loop, foot trails.
 
@@ -39,6 +51,8 @@ def view(inputs, output, asf, sync, trails, title, quiet, verbose):
 
     rep = reporter(quiet, verbose)
     paths = expand_inputs(inputs)
+    refuse_inputs_as_outputs([("-o", output)], paths, asf, force)
+    make_folders([output])
     motions = [load(p, asf) for p in paths]
     labels = _display_names(paths)
     page = view_page(motions, labels, sync=sync or "real", trails=trails, title=title or "")
