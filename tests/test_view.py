@@ -134,7 +134,7 @@ def test_view_of_a_missing_file_is_one_line(tmp_path):
 def test_loopify_html_for_several_inputs_goes_to_a_folder(tmp_path):
     runner = CliRunner()
     r = runner.invoke(cli, ["loopify", str(SAMPLES / "16_15.amc"), str(SAMPLES / "16_35.amc"),
-                            "-o", str(tmp_path / "loops"), "--html", str(tmp_path / "pages"),
+                            "-o", f"{tmp_path / 'loops'}/", "--html", f"{tmp_path / 'pages'}/",
                             "-q"])
     assert r.exit_code == 0, r.output
     for stem in ("16_15", "16_35"):
