@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT, SAMPLES, SUBJECT16, needs_shared
+from conftest import MOCAPGEO, ROOT, SAMPLES, SUBJECT16, needs_shared
 
 from mocapgeo.io import matrix as matrix_io
 
@@ -16,7 +16,7 @@ SAMPLE_FILES = [str(SAMPLES / f) for f in ("16_01.amc", "16_15.amc", "16_35.amc"
 
 
 def run(*args, stdin=None):
-    return subprocess.run([sys.executable, "-m", "mocapgeo", *map(str, args)], check=False,
+    return subprocess.run([*MOCAPGEO, *map(str, args)], check=False,
                           cwd=ROOT, capture_output=True, text=True, input=stdin, timeout=600)
 
 
@@ -86,7 +86,7 @@ def test_bad_inputs_one_line_no_output(tmp_path):
     r = run("distance", *SAMPLE_FILES, "--metric", "nope")
     assert r.returncode == 2
     r = run("distance", *SAMPLE_FILES, "-o", tmp_path / "d.txt")
-    assert r.returncode == 1 and "extension" in r.stderr
+    assert r.returncode == 2 and "extension" in r.stderr and "d.txt" in r.stderr
     assert "Traceback" not in r.stderr
 
 
