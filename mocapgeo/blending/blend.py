@@ -264,6 +264,12 @@ def is_cyclic(motion: Motion) -> bool:
         return False
 
 
+def auto_space(motions) -> str:
+    """The space of ``space='auto'``: 'shape' if every motion is cyclic (:func:`is_cyclic`),
+    else 'open'."""
+    return "shape" if all(is_cyclic(m) for m in motions) else "open"
+
+
 def _extend_cycle(track: rootblend.RootTrack) -> rootblend.RootTrack:
     """A loop window at the end of a take: add the sample after its last frame (the root
     keeps its last step; height and tilt wrap to the first sample)."""

@@ -51,9 +51,9 @@ def _space(space: str, a, b, rep) -> str:
     else open."""
     if space != "auto":
         return space
-    from mocapgeo.blending.blend import is_cyclic
+    from mocapgeo.blending.blend import auto_space
 
-    chosen = "shape" if is_cyclic(a) and is_cyclic(b) else "open"
+    chosen = auto_space([a, b])
     rep.detail(f"space: {chosen} ({'both inputs are cyclic' if chosen == 'shape' else 'not both inputs are cyclic'})")
     return chosen
 
@@ -281,14 +281,14 @@ def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, li
     if weights and len(weights) != len(paths):
         raise click.UsageError(f"{len(weights)} weights for {len(paths)} inputs")
     from mocapgeo.io import format_of, save
-    from mocapgeo.blending.blend import is_cyclic
+    from mocapgeo.blending.blend import auto_space
     from mocapgeo.blending.mean import mean_motion
 
     f = format_of(output, fmt) if output != "-" or fmt else "bvh"
     motions = [_load(p, asf) for p in paths]
     chosen = space
     if space == "auto":
-        chosen = "shape" if all(is_cyclic(m) for m in motions) else "open"
+        chosen = auto_space(motions)
         rep.detail(f"space: {chosen}")
     res = mean_motion(motions, weights or None, space=chosen, samples=samples,
                       frame_time=None if fps is None else 1.0 / fps,

@@ -6,6 +6,7 @@
     route(motion) -> (F, 2)                  the root's path on the ground, start frame, heights
     CurveSet                                 names, file sha256s, content keys, curves (N, M+1, n)
     load_set(paths, options, ...) -> CurveSet
+    motion_set(motions, options) -> CurveSet  the same of Motions in memory
     prepare(curves, metric, route_weight) -> (N, ...) or Routed
                                              per-metric arrays that the pair functions read
     save_index(cs, path) / load_index(path)  the ``mocapgeo index`` file (.npz, no pickle)
@@ -200,6 +201,28 @@ def file_sha256(path: str) -> str:
     return h.hexdigest()
 
 
+def motion_sha256(motion) -> str:
+    """Hex sha256 of a Motion's content: its skeleton (joints, offsets, axes, Euler orders,
+    channels, angle unit), frame time and frames; the name and ``source`` are left out.
+
+    The digest of a motion in memory, as :func:`file_sha256` is of a file: two motions with
+    the same content share it.
+    """
+    h = hashlib.sha256()
+    sk = motion.skeleton
+    h.update(f"{sk.angle_unit}|{sk.source_format}|{motion.frame_time!r}|".encode())
+    for j in sk.joints:
+        h.update(f"{j.name}|{j.parent}|{j.channels}|{j.euler}|".encode())
+        h.update(np.ascontiguousarray(j.offset, dtype="<f8").tobytes())
+        h.update(np.ascontiguousarray(j.axis, dtype="<f8").tobytes())
+        end = b"-" if j.end_site is None else np.ascontiguousarray(j.end_site, "<f8").tobytes()
+        h.update(end)
+    h.update("|".join(f"{c.joint}{c.kind}{c.axis}" for c in sk.channels).encode())
+    h.update(f"|{motion.frames.shape}|".encode())
+    h.update(np.ascontiguousarray(motion.frames, dtype="<f8").tobytes())
+    return h.hexdigest()
+
+
 def content_key(file_sha: str, skeleton_sha: str, options: CurveOptions) -> str:
     """The key of one curve: what it was made from and how (hex sha256, 64 characters)."""
     from mocapgeo import __version__
@@ -361,6 +384,33 @@ def load_set(paths: Sequence[str], options: CurveOptions, asf: str | None = None
     if not kept:
         raise MocapError("no motion could be read")
     return CurveSet(tuple(_display_names(kept)), tuple(kept), tuple(shas), tuple(keys),
+                    np.stack(curves), options)
+
+
+def motion_set(motions: Sequence, options: CurveOptions) -> CurveSet:
+    """A CurveSet of Motions in memory, in the order given (as :func:`load_set` of files).
+
+    Names are the stems of each motion's ``source`` (as for files), ``motion<i>`` for a motion
+    without one; the digests are :func:`motion_sha256`.  All motions must share one channel
+    layout.
+    """
+    if not motions:
+        raise MocapError("no motions given")
+    sources, curves, shas = [], [], []
+    for i, motion in enumerate(motions):
+        source = motion.source or f"motion{i}"
+        try:
+            curve = motion_curve(motion, options)
+            if not motion.skeleton.same_layout(motions[0].skeleton):
+                raise MocapError(f"its skeleton differs from {sources[0]}'s (joints or"
+                                 " channels); distances need one skeleton layout")
+        except MocapError as e:
+            raise e.with_path(source) from None
+        sources.append(source)
+        curves.append(curve)
+        shas.append(motion_sha256(motion))
+    keys = [content_key(sha, "", options) for sha in shas]
+    return CurveSet(tuple(_display_names(sources)), tuple(sources), tuple(shas), tuple(keys),
                     np.stack(curves), options)
 
 

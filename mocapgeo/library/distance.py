@@ -34,7 +34,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
+from mocapgeo.body.model import Motion
 from mocapgeo.errors import MocapError
 from mocapgeo.library.dataset import (
     DEFAULT_CHANNELS,
@@ -47,6 +49,7 @@ from mocapgeo.library.dataset import (
     Routed,
     route_distance,
 )
+from mocapgeo.threads import BLAS_THREADS
 
 METRICS = ("l2", "open", "closed", "shape")
 #: the metric used when none is asked for (see docs/sections/distance.md for the evidence)
@@ -195,6 +198,7 @@ _WORKER: dict = {}
 
 
 def _init_worker(prepared, metric: str) -> None:
+    threadpool_limits(BLAS_THREADS)  # for library callers too, whose environment may not say
     _WORKER["prepared"] = prepared
     _WORKER["metric"] = metric
 
@@ -345,7 +349,8 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
             cache=None, progress=None, on_failure=None, asf: str | None = None,
             on_error=None, scheduler: str | None = None,
             note: Callable[[str], None] | None = None) -> tuple[str, list[str], np.ndarray]:
-    """The ``k`` motions of ``inputs`` nearest to ``probe`` (a path), without the full matrix.
+    """The ``k`` motions of ``inputs`` nearest to ``probe`` (a path or a Motion), without the
+    full matrix.
 
     Returns (probe name, names, distances) sorted by distance then name.  Entries with the
     probe's own content (the same file) are left out.  shape: the exact search of
@@ -356,9 +361,12 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
     if k < 1:
         raise MocapError(f"-k must be at least 1, not {k}")
     opts = opts or DistanceOptions()
-    from mocapgeo.library.dataset import is_index, load_set
+    from mocapgeo.library.dataset import is_index, load_set, motion_set
 
-    p = load_set([probe], opts.curve, asf=asf)
+    if isinstance(probe, Motion):
+        p = motion_set([probe], opts.curve)
+    else:
+        p = load_set([str(probe)], opts.curve, asf=asf)
     db = gather(inputs, opts.curve, asf=asf, on_error=on_error)
     keep = [i for i, key in enumerate(db.keys) if key != p.keys[0]]
     if not keep:
@@ -369,7 +377,7 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
 
         stored = {}
         for path in ([] if isinstance(inputs, CurveSet) else inputs):
-            if is_index(path):
+            if _is_path(path) and is_index(path):
                 stored.update(search.load_shape_norms(str(path)))
         found = search.knn(p, db, k, opts, norms=search.norms_for(db, stored), jobs=jobs,
                            cache=_open_cache(cache, opts), on_failure=on_failure,
@@ -393,21 +401,28 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
 
 def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
            on_error: Callable[[MocapError], None] | None = None) -> CurveSet:
-    """A CurveSet of motion paths and .npz indexes (or a CurveSet, checked), sorted by name.
+    """A CurveSet of motion paths, .npz indexes and Motions in memory (or a CurveSet, checked),
+    sorted by name.
 
-    An index must have been built with the same curve options (else MocapError).
+    An index must have been built with the same curve options (else MocapError).  A Motion
+    is named after its ``source`` (:func:`mocapgeo.library.dataset.motion_set`).
     """
-    from mocapgeo.library.dataset import is_index, load_index, load_set
+    from mocapgeo.library.dataset import is_index, load_index, load_set, motion_set
 
     if isinstance(inputs, CurveSet):
         sets = [inputs]
     else:
-        inputs = [str(p) for p in inputs]
+        inputs = list(inputs)
         if not inputs:
             raise MocapError("no motions given")
+        motions = [x for x in inputs if isinstance(x, Motion)]
+        paths = [str(p) for p in inputs if not isinstance(p, Motion) and _is_path(p)]
+        if len(motions) + len(paths) != len(inputs):
+            bad = next(x for x in inputs if not isinstance(x, Motion) and not _is_path(x))
+            raise MocapError(f"an input of type {type(bad).__name__} is neither a Motion nor a path;"
+                             " give Motions, motion file paths or .npz indexes")
         sets = []
-        files = [p for p in inputs if not is_index(p)]
-        for p in inputs:
+        for p in paths:
             if is_index(p):
                 ix = load_index(p)
                 if ix.options != curve_opts:
@@ -419,8 +434,11 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
                                      f" {ix.options.features}; rebuild it or use those"
                                      " options", p)
                 sets.append(ix)
+        files = [p for p in paths if not is_index(p)]
         if files:
             sets.append(load_set(files, curve_opts, asf=asf, on_error=on_error))
+        if motions:
+            sets.append(motion_set(motions, curve_opts))
     for s in sets:
         if s.options != curve_opts:
             raise MocapError(f"curves made with {s.options}, asked for {curve_opts}")
@@ -430,6 +448,10 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
         raise MocapError(f"two inputs share the name {dup[0]!r} (give each motion once)")
     order = sorted(range(len(cs)), key=lambda i: (cs.names[i], cs.paths[i]))
     return cs.subset(order)
+
+
+def _is_path(x) -> bool:
+    return isinstance(x, (str, os.PathLike))
 
 
 def _open_cache(cache, opts: DistanceOptions):
