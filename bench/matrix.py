@@ -50,7 +50,7 @@ def matrix_time(cs, metric: str, jobs: int) -> tuple[float, np.ndarray]:
 def per_pair(metric: str, samples: list[int], n_pairs: int) -> list[tuple[int, float, float]]:
     """(M, wall s, CPU s per pair) on the first n_pairs pairs, in one process, after warm-up."""
     from mocapgeo.library import dataset
-    from mocapgeo.library import distance as dist
+    from mocapgeo.library.pairs import pair_block
 
     out = []
     for m in samples:
@@ -58,9 +58,9 @@ def per_pair(metric: str, samples: list[int], n_pairs: int) -> list[tuple[int, f
         prepared = dataset.prepare(cs.curves, metric, cs.options.route_weight)
         iu, ju = np.triu_indices(len(cs), 1)
         pairs = np.stack([iu, ju], 1)[:n_pairs]
-        dist.pair_block(prepared, pairs[:1], metric)  # compile / warm up
+        pair_block(prepared, pairs[:1], metric)  # compile / warm up
         t0, c0 = time.perf_counter(), time.process_time()
-        dist.pair_block(prepared, pairs, metric)
+        pair_block(prepared, pairs, metric)
         out.append((m, (time.perf_counter() - t0) / len(pairs),
                     (time.process_time() - c0) / len(pairs)))
     return out

@@ -99,6 +99,7 @@ def main(argv=None) -> int:
     from mocapgeo.library import dask_backend
     from mocapgeo.library import dataset
     from mocapgeo.library import distance as dist
+    from mocapgeo.library.pairs import pair_block
 
     t0 = time.perf_counter()
     cs = database(args.motions, args.seed)
@@ -117,7 +118,7 @@ def main(argv=None) -> int:
             # warm up this process and the workers alike (imports, numba), then time
             timed(cs, pairs[:1], opts)
             for client in clients.values():
-                client.run(dist.pair_block, dataset.prepare(cs.curves[:2], metric),
+                client.run(pair_block, dataset.prepare(cs.curves[:2], metric),
                            np.array([[0, 1]]), metric)
             best = {k: math.inf for k in ("local", "pool", 1, 2)}
             same = True

@@ -31,6 +31,7 @@ import warnings
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from mocapgeo.body.kinematics import local_rotations
 from mocapgeo.body.model import Motion, Skeleton
 
 #: names of the three rotation-vector components of a joint
@@ -83,8 +84,6 @@ def joint_rotation_vectors(motion: Motion, joints: list[int] | None = None) -> n
     """(F, 3 J) radians: each joint's local rotation relative to its parent (L = C E C^-1) as a
     continuous rotation vector, joint after joint in the order of ``joints`` (default
     :func:`feature_joints`); column names from :func:`feature_names`."""
-    from mocapgeo.body.kinematics import local_rotations
-
     joints = feature_joints(motion.skeleton) if joints is None else joints
     if not joints:
         return np.zeros((motion.n_frames, 0))

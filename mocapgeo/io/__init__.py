@@ -11,8 +11,14 @@ Every problem with a file raises :class:`mocapgeo.MocapError` ``path:line: what 
 from __future__ import annotations
 
 import os
+import sys
 
+from mocapgeo.body.model import Skeleton
 from mocapgeo.errors import MocapError
+from mocapgeo.io.amc import read_amc, write_amc
+from mocapgeo.io.asf import read_asf
+from mocapgeo.io.atomic import write_text
+from mocapgeo.io.bvh import read_bvh, write_bvh
 
 FORMATS = ("bvh", "amc")
 
@@ -35,8 +41,6 @@ def read_text(path: str) -> str:
     """The file's text (``'-'``: standard input), LF and CRLF alike (newlines made LF)."""
     try:
         if str(path) == "-":
-            import sys
-
             data = sys.stdin.buffer.read()
         else:
             with open(path, "rb") as fh:
@@ -52,8 +56,6 @@ def read_text(path: str) -> str:
 
 def load_skeleton(path: str):
     """Read an ASF skeleton."""
-    from mocapgeo.io.asf import read_asf
-
     return read_asf(read_text(path), str(path))
 
 
@@ -83,26 +85,16 @@ def load(path: str, asf=None):
     if path == "-":
         text = read_text(path)
         if text.lstrip()[:9].upper() == "HIERARCHY":
-            from mocapgeo.io.bvh import read_bvh
-
             return read_bvh(text, "<stdin>")
         if asf is None:
             raise MocapError("standard input is not BVH; for AMC on stdin give the skeleton"
                              " with --asf", "<stdin>", 1)
-        from mocapgeo.io.amc import read_amc
-        from mocapgeo.body.model import Skeleton
-
         skel = asf if isinstance(asf, Skeleton) else load_skeleton(asf)
         return read_amc(text, skel, "<stdin>")
     ext = os.path.splitext(path)[1].lower()
     if ext == ".bvh":
-        from mocapgeo.io.bvh import read_bvh
-
         return read_bvh(read_text(path), path)
     if ext == ".amc":
-        from mocapgeo.io.amc import read_amc
-        from mocapgeo.body.model import Skeleton
-
         skel = asf if isinstance(asf, Skeleton) else load_skeleton(asf or find_asf(path))
         return read_amc(read_text(path), skel, path)
     raise MocapError("not a motion file (expected .amc or .bvh)", path)
@@ -112,16 +104,10 @@ def dumps(motion, fmt: str) -> str:
     """The text of ``motion`` in format 'bvh' or 'amc'."""
     fmt = format_of("", fmt)
     if fmt == "bvh":
-        from mocapgeo.io.bvh import write_bvh
-
         return write_bvh(motion)
-    from mocapgeo.io.amc import write_amc
-
     return write_amc(motion)
 
 
 def save(motion, path: str, fmt: str | None = None) -> None:
     """Write ``motion`` atomically (temporary file, then rename); '-' writes to stdout."""
-    from mocapgeo.io.atomic import write_text
-
     write_text(path, dumps(motion, format_of(path, fmt)))

@@ -15,13 +15,15 @@ component of the joint's OFFSET (as Blender's importer reads them), see
 from __future__ import annotations
 
 import re
+import sys
 import warnings
 
 import numpy as np
 
+from mocapgeo.body.convert import to_bvh
+from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
 from mocapgeo.errors import MocapError
 from mocapgeo.io.numbers import fmt
-from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
 
 #: BVH channel name (lower case) -> (kind, axis)
 CHANNEL_NAMES = {f"{a}{k}": (k, a) for k in ("position", "rotation") for a in "xyz"}
@@ -290,8 +292,6 @@ def _fast_rows(body: list[str], n_cols: int, n_frames: int) -> np.ndarray | None
 
     ``None`` hands over to ``loadtxt`` and the line-by-line diagnosis, which word all errors.
     """
-    import sys
-
     # a damaged Frames: count must not size the output: there are at most len(body) rows
     max_rows = min(n_frames, len(body))
     if n_cols < 1 or n_cols * max_rows < WARM_MIN_VALUES:
@@ -399,8 +399,6 @@ def write_bvh(motion: Motion) -> str:
     on every other joint (plus all 3 positions, OFFSET 0, where a joint's position varies);
     an End Site on every leaf; numbers in shortest round-trip form.
     """
-    from mocapgeo.body.convert import to_bvh
-
     m = to_bvh(motion)
     sk = m.skeleton
     kids: dict[int, list[int]] = {i: [] for i in range(len(sk.joints))}

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mocapgeo.errors import MocapError
+from mocapgeo.io.atomic import write_text
 from mocapgeo.io.numbers import fmt
 
 MATRIX_FORMATS = ("csv", "json")
@@ -124,8 +125,6 @@ def dumps_matrix(dm: DistanceMatrix, fmt_name: str) -> str:
 
 def write_matrix(dm: DistanceMatrix, path: str, fmt_name: str | None = None) -> None:
     """Write ``dm`` atomically to ``path`` ('-' = stdout), format from the extension."""
-    from mocapgeo.io.atomic import write_text
-
     write_text(path, dumps_matrix(dm, matrix_format(path, fmt_name)))
 
 

@@ -16,6 +16,7 @@ import hashlib
 import json
 import os
 
+from mocapgeo import __version__
 from mocapgeo.errors import MocapError
 
 #: file name pattern of a cache file
@@ -28,8 +29,6 @@ class PairCache:
     """Pair distances of one option set in folder ``folder`` (created if missing)."""
 
     def __init__(self, folder: str, options: dict):
-        from mocapgeo import __version__
-
         self.folder = os.fspath(folder)
         spec = json.dumps({"options": options, "version": __version__}, sort_keys=True)
         digest = hashlib.sha256(spec.encode()).hexdigest()[:DIGEST_CHARS]

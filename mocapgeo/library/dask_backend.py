@@ -1,10 +1,9 @@
 """Distance pairs on a Dask cluster (``--scheduler tcp://HOST:PORT`` or ``local``).
 
     run_pairs(prepared, pairs, metric, scheduler, jobs, on_block)   blocks on the cluster
-    block_size(n_pairs, threads, seconds_per_pair) -> pairs/block  the block rule
     connect(scheduler, jobs) -> context manager yielding a Client
 
-The unit of work is :func:`mocapgeo.library.distance.pair_block`, the very function of a local run,
+The unit of work is :func:`mocapgeo.library.pairs.pair_block`, the very function of a local run,
 fed the same canonical pairs: the values are the local ones, bit for bit.  The prepared curves
 are scattered once to every worker (``broadcast=True``); each task carries only its (B, 2) pair
 indices.  Results are handed to ``on_block`` as they complete (``distributed.as_completed``), so
@@ -12,16 +11,9 @@ the matrix, the ``--cache`` file and the progress bar follow the cluster.  ``pai
 pure, so when a worker is lost the scheduler reruns its unfinished blocks elsewhere and the
 outcome is unchanged.
 
-Block rule: first one probe task per worker thread times single pairs for
-:data:`PROBE_SECONDS` (those pairs are results too); the first probe back gives c seconds per
-pair.  Then
-
-    B = ceil(P / (threads * BLOCKS_PER_THREAD)),  clamped to
-        [ceil(MIN_BLOCK_SECONDS / c), max(that, floor(MAX_BLOCK_SECONDS / c))]
-
-so every thread gets about 8 blocks (a slow or lost block idles the others little), each block
-is at least 0.5 s of work (the scheduler's ~1 ms per task stays under 0.2 %), and none holds
-more than a minute (what a lost worker can cost per thread, and how long the bar may stall).
+Block rule (:func:`mocapgeo.library.pairs.block_size`): first one probe task per worker thread
+times single pairs for :data:`PROBE_SECONDS` (those pairs are results too); the first probe
+back gives the seconds per pair the rule needs.
 
 The curves travel as a :class:`Shipment`, which the workers rebuild in aligned memory.
 ``dask.distributed`` (extra ``distributed``) is imported only here, and only when asked for.
@@ -31,22 +23,19 @@ from __future__ import annotations
 
 import contextlib
 import copy
-import math
 import re
 import time
 import warnings
 from collections.abc import Callable
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
+from mocapgeo import __version__
 from mocapgeo.errors import MocapError
+from mocapgeo.library.pairs import block_size, pair_block
+from mocapgeo.threads import BLAS_THREADS
 
-#: blocks each worker thread receives (the brief asks for 4-8)
-BLOCKS_PER_THREAD = 8
-#: least work in a block (seconds): keeps the scheduler's ~1 ms per task below 1 %
-MIN_BLOCK_SECONDS = 0.5
-#: most work in a block (seconds): bounds what a lost worker costs and how long the bar stalls
-MAX_BLOCK_SECONDS = 60.0
 #: how long the probe task times pairs, one at a time, after a warm-up pair (seconds)
 PROBE_SECONDS = 0.5
 #: most pairs sent to the probe task (it rarely gets through more in PROBE_SECONDS)
@@ -119,14 +108,10 @@ def connect(scheduler: str, jobs: int = 1):
 
 
 def _worker_version() -> str:
-    from mocapgeo import __version__
-
     return __version__
 
 
 def _check_versions(client) -> None:
-    from mocapgeo import __version__
-
     try:
         versions = client.run(_worker_version)
     except Exception as e:  # noqa: BLE001 - whatever a worker raises: it cannot run mocapgeo
@@ -139,17 +124,6 @@ def _check_versions(client) -> None:
                          "the values could differ (install the same version everywhere)")
 
 
-def block_size(n_pairs: int, threads: int, seconds_per_pair: float) -> int:
-    """Pairs per block by the rule of the module docstring (at least 1)."""
-    if n_pairs <= 0:
-        return 1
-    c = max(float(seconds_per_pair), 1e-12)
-    even = -(-n_pairs // max(1, threads * BLOCKS_PER_THREAD))
-    low = math.ceil(MIN_BLOCK_SECONDS / c)
-    high = max(low, math.floor(MAX_BLOCK_SECONDS / c))
-    return max(1, min(max(even, low), high, n_pairs))
-
-
 def probe_block(prepared, pairs: np.ndarray, metric: str, seconds: float = PROBE_SECONDS):
     """Time pairs one at a time: (n done, (values, failures), seconds per pair).
 
@@ -158,8 +132,6 @@ def probe_block(prepared, pairs: np.ndarray, metric: str, seconds: float = PROBE
     ``pairs`` (B, 2) is exhausted.
     Each pair is computed alone by pair_block, so the values are those of any other block.
     """
-    from mocapgeo.library.distance import pair_block
-
     pairs = np.asarray(pairs, dtype=np.intp).reshape(-1, 2)
     values, failures = [], []
     t0 = time.perf_counter()
@@ -198,13 +170,13 @@ def _realigned(prepared) -> Shipment:
 
 
 def _block_task(shipment: Shipment, pairs: np.ndarray, metric: str):
-    from mocapgeo.library.distance import pair_block
-
-    return pair_block(shipment.prepared, pairs, metric)
+    with threadpool_limits(BLAS_THREADS):   # the cluster's workers may run any BLAS setting
+        return pair_block(shipment.prepared, pairs, metric)
 
 
 def _probe_task(shipment: Shipment, pairs: np.ndarray, metric: str):
-    return probe_block(shipment.prepared, pairs, metric)
+    with threadpool_limits(BLAS_THREADS):
+        return probe_block(shipment.prepared, pairs, metric)
 
 
 def run_pairs(prepared, pairs: np.ndarray, metric: str, scheduler: str, jobs: int = 1,

@@ -17,10 +17,9 @@ the product of the two spaces.
     distance_matrix(inputs, opts, jobs=1, cache=None, ...) -> DistanceMatrix
     nearest(probe, inputs, k, opts, ...) -> (probe name, names, distances)
     compute_pairs(curve_set, pairs, opts, ...) -> (P,) distances
-    pair_block(prepared, pairs, metric) -> ((B,) distances, failures)   the pure unit of work
 
-The pair loop is cut into blocks of index pairs; each block is computed by the pure function
-:func:`pair_block`, so the same function runs in-process, on a process pool (``jobs``) and on
+The pair loop is cut into blocks of index pairs (:func:`mocapgeo.library.pairs.block_size`);
+each block is computed by the pure function :func:`mocapgeo.library.pairs.pair_block`, so the same function runs in-process, on a process pool (``jobs``) and on
 a Dask cluster (``scheduler``, :mod:`mocapgeo.library.dask_backend`).  Each unordered pair is
 computed once in a canonical order, so the matrix is symmetric, has a zero diagonal and does
 not depend on ``jobs`` or on the order of the inputs.
@@ -28,7 +27,6 @@ not depend on ``jobs`` or on the order of the inputs.
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -46,18 +44,13 @@ from mocapgeo.library.dataset import (
     DEFAULT_SAMPLES,
     CurveOptions,
     CurveSet,
-    Routed,
-    route_distance,
 )
+from mocapgeo.library.pairs import block_size, canonical, pair_block
 from mocapgeo.threads import BLAS_THREADS
 
 METRICS = ("l2", "open", "closed", "shape")
 #: the metric used when none is asked for (see docs/sections/distance.md for the evidence)
 DEFAULT_METRIC = "shape"
-#: blocks handed to each worker at least, so that a slow block does not idle the others
-BLOCKS_PER_WORKER = 8
-#: most pairs in one block (keeps the progress bar and the cache moving)
-MAX_BLOCK = 64
 #: rough seconds per pair at M = 100 on one core (bench/matrix.py), to decide on a pool
 PAIR_SECONDS = {"l2": 2e-5, "open": 3e-5, "closed": 0.06, "shape": 0.03}
 #: serial work (estimated seconds) below which -j runs in-process: a process pool takes ~0.5 s
@@ -114,84 +107,6 @@ def options(metric: str = DEFAULT_METRIC, samples: int = DEFAULT_SAMPLES,
     return DistanceOptions(metric, CurveOptions(samples, root_weight=root_weight, **chosen))
 
 
-# -- one pair ----------------------------------------------------------------------------------
-
-def _l2(a: np.ndarray, b: np.ndarray) -> float:
-    """L2 distance on [0, 1] of two (M+1, n) curves, trapezoid rule (radians)."""
-    d2 = np.sum((a - b) ** 2, axis=1)
-    m = len(d2) - 1
-    return math.sqrt(max(float(d2.sum() - 0.5 * (d2[0] + d2[-1])) / m, 0.0))
-
-
-def _open(a: np.ndarray, b: np.ndarray) -> float:
-    from mocapgeo.manifold import sphere
-
-    return float(sphere.distance(a, b))
-
-
-def _closed(a: np.ndarray, b: np.ndarray) -> float:
-    """Path-straightening length, started from the curve of smaller bytes (so the value does
-    not depend on the pair's order, which follows the version-bearing content keys)."""
-    from mocapgeo.manifold import geodesic
-
-    return float(geodesic.distance(a, b, closed=True))
-
-
-def _shape(a, b) -> float:
-    from mocapgeo.manifold import reparam
-
-    return float(reparam.pair_distance(a, b))
-
-
-PAIR_FUNCTIONS: dict[str, Callable[[np.ndarray, np.ndarray], float]] = {
-    "l2": _l2, "open": _open, "closed": _closed, "shape": _shape}
-
-
-def pair_block(prepared, pairs: np.ndarray, metric: str
-               ) -> tuple[np.ndarray, list[tuple[int, str]]]:
-    """Distances of a block of pairs: the pure unit of work of every scheduler.
-
-    prepared: per-metric data of N curves from :func:`mocapgeo.library.dataset.prepare` (a
-    :class:`mocapgeo.library.dataset.Routed` adds the weighted route distance in quadrature);
-    pairs: (B, 2) int indices into ``prepared``, each pair in its canonical order;
-    Returns (B,) distances (NaN where a pair failed) and [(row in block, message)] failures.
-    Each pair is computed on its own, so a value never depends on the block it is in.
-    """
-    f = PAIR_FUNCTIONS[metric]
-    routed = isinstance(prepared, Routed)
-    main = prepared.main if routed else prepared
-    pairs = np.asarray(pairs, dtype=np.intp).reshape(-1, 2)
-    out = np.full(len(pairs), np.nan)
-    failures = []
-    for r, (i, j) in enumerate(pairs):
-        try:
-            d = f(main[i], main[j])
-            if routed:
-                d = math.hypot(d, prepared.weight * route_distance(prepared.route[i],
-                                                                   prepared.route[j]))
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as e:
-            failures.append((r, str(e) or type(e).__name__))
-            continue
-        if not math.isfinite(d) or d < 0:
-            failures.append((r, f"the distance came out as {d}"))
-            continue
-        out[r] = d
-    return out, failures
-
-
-def canonical(keys: Sequence[str], i: int, j: int) -> tuple[int, int]:
-    """The order a pair is computed in: the curve of smaller content key first (ties: index).
-
-    A value then depends on the two curves only, not on their names or the input order.
-    """
-    return (i, j) if (keys[i], i) <= (keys[j], j) else (j, i)
-
-
-def block_size(n_pairs: int, workers: int) -> int:
-    """Pairs per block: ceil(P / (workers * BLOCKS_PER_WORKER)), between 1 and MAX_BLOCK."""
-    return max(1, min(MAX_BLOCK, -(-n_pairs // max(1, workers * BLOCKS_PER_WORKER))))
-
-
 # -- many pairs --------------------------------------------------------------------------------
 
 _WORKER: dict = {}
@@ -243,7 +158,7 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts: Distance
     workers = max(1, min(int(jobs), len(todo)))
     if len(todo) * PAIR_SECONDS[opts.metric] < POOL_MIN_SECONDS:
         workers = 1  # starting the pool would cost more than it saves
-    size = block_size(len(todo), workers)
+    size = block_size(len(todo), workers, PAIR_SECONDS[opts.metric])
     blocks = [todo[s:s + size] for s in range(0, len(todo), size)]
 
     def finish(rows, result):

@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 #: resampling kinds understood by :func:`resample`
 KINDS = ("linear", "cubic")
@@ -149,8 +150,6 @@ def evaluate(curve: np.ndarray, t: np.ndarray, closed: bool = False,
     else:
         t = np.clip(t, 0.0, 1.0)
     if kind == "cubic" and len(c) >= 4:
-        from scipy.interpolate import CubicSpline
-
         spline = CubicSpline(knots, c, axis=0, bc_type="periodic" if closed else "not-a-knot")
         return spline(t)
     idx = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, len(knots) - 2)

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mocapgeo.manifold import closed as cc
-from mocapgeo.manifold import geodesic, sphere
+from mocapgeo.manifold import geodesic, reparam, sphere
 
 #: default stop threshold on the norm of the mean tangent v (radians)
 DEFAULT_TOL = 1e-5
@@ -200,6 +200,4 @@ def aligned_mean(qs: np.ndarray, weights=None, closed: bool = False,
 
 
 def _default_align(closed: bool):
-    from mocapgeo.manifold import reparam
-
     return lambda mu, q: reparam.align(mu, q, closed=closed).q

@@ -36,9 +36,13 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.fft
+from scipy.interpolate import CubicSpline
+from scipy.linalg import solve_banded
+from scipy.ndimage import gaussian_filter1d
 
 from mocapgeo.manifold import closed as closed_mod
-from mocapgeo.manifold import sphere
+from mocapgeo.manifold import curves, sphere
+from mocapgeo.manifold.geodesic import path_straighten
 
 #: largest step (cells) of a DP move; moves are (di, dj) with 1 <= di, dj <= D, coprime
 MAX_STEP = 6
@@ -166,8 +170,6 @@ def _tangents(q: np.ndarray, periodic: bool, cum: np.ndarray | None = None) -> n
         d[:m] = scipy.fft.irfft(scipy.fft.rfft(rhs, axis=0) / eig[:, None], n=m, axis=0)
         d[m] = d[0]
         return d
-    from scipy.linalg import solve_banded
-
     bands = np.zeros((3, m + 1))
     bands[0, 1:], bands[1], bands[2, :-1] = 1.0, 4.0, 1.0
     bands[0, 1] = bands[2, -2] = 2.0                       # not-a-knot end rows
@@ -182,8 +184,6 @@ def _tangents(q: np.ndarray, periodic: bool, cum: np.ndarray | None = None) -> n
 
 def _tangents_scipy(cum: np.ndarray, periodic: bool) -> np.ndarray:
     """:func:`_tangents` by scipy's CubicSpline (for very short curves)."""
-    from scipy.interpolate import CubicSpline
-
     m = cum.shape[0] - 1
     x = np.arange(m + 1, dtype=np.float64)
     if periodic:
@@ -393,10 +393,6 @@ def prepare(q: np.ndarray, closed: bool = False) -> Prepared:
 
 def _blurred(q: np.ndarray, sigma: float, closed: bool) -> np.ndarray:
     """Unit SRV (M, n) of the polyline of q (M, n) blurred by a Gaussian of sigma cells."""
-    from scipy.ndimage import gaussian_filter1d
-
-    from mocapgeo.manifold import curves
-
     _, cum = _nodes(q)
     points = cum[:-1] if closed else cum
     blurred = gaussian_filter1d(points / q.shape[0], sigma, axis=0,
@@ -540,9 +536,7 @@ def align(b: np.ndarray, g: np.ndarray, closed: bool = False, max_step: int = MA
 
 
 def _geodesic_length(b: np.ndarray, q: np.ndarray, closed: bool) -> float:
-    from mocapgeo.manifold import geodesic
-
-    return float(geodesic.path_straighten(b, q, closed=closed).length)
+    return float(path_straighten(b, q, closed=closed).length)
 
 
 def _precedes(pa: Prepared, pb: Prepared) -> bool:

@@ -7,6 +7,10 @@ import io
 
 import numpy as np
 
+from mocapgeo.body.kinematics import world_positions
+from mocapgeo.io.atomic import write_bytes
+from mocapgeo.plot.stick import draw_strip, point_parents
+
 #: figures per strip
 STRIP_FIGURES = 8
 
@@ -17,10 +21,6 @@ def plot_blend(rows, path: str) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from mocapgeo.io.atomic import write_bytes
-    from mocapgeo.plot.stick import draw_strip, point_parents
-    from mocapgeo.body.kinematics import world_positions
 
     fig, axes = plt.subplots(len(rows), 1, figsize=(10, 1.6 * len(rows)), squeeze=False)
     for k, (ax, (label, motion)) in enumerate(zip(axes[:, 0], rows)):

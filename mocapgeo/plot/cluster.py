@@ -18,8 +18,10 @@ import os
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.cluster.hierarchy import dendrogram
 
 from mocapgeo.errors import MocapError
+from mocapgeo.io.atomic import write_bytes
 
 #: colours of the labels / clusters, in sorted label order (matplotlib's tab10)
 PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
@@ -83,8 +85,6 @@ def _link_colour_func(c):
 def draw_dendrogram(ax, c, title: str = "") -> list[int]:
     """Draw the tree of ``c`` on ``ax`` (leaves on the left axis, height to the right);
     returns the leaf order (item indices from bottom to top)."""
-    from scipy.cluster.hierarchy import dendrogram
-
     d = dendrogram(c.Z, ax=ax, orientation="right", labels=list(c.names),
                    link_color_func=_link_colour_func(c), leaf_font_size=LEAF_FONT_SIZE)
     order = [int(i) for i in d["leaves"]]
@@ -148,8 +148,6 @@ def save_comparison_figure(path: str, panels: Sequence[tuple[str, object]],
 
 def save_figure(fig, path: str) -> None:
     """Render ``fig`` in the format of ``path``'s extension and write it atomically."""
-    from mocapgeo.io.atomic import write_bytes
-
     ext = os.path.splitext(str(path))[1].lower().lstrip(".")
     if ext not in FIXED_METADATA:
         raise MocapError(f"cannot draw a .{ext} file (use .png, .svg or .pdf)", path)

@@ -12,6 +12,11 @@ import io
 
 import numpy as np
 
+from mocapgeo.body.kinematics import world_positions
+from mocapgeo.io.atomic import write_bytes
+from mocapgeo.loop.loopify import in_place_motions
+from mocapgeo.plot.stick import draw_strip, point_parents
+
 #: how many joint-angle channels the figure shows
 CHANNELS_SHOWN = 4
 #: frames on each side of the seam in the stick strips
@@ -26,11 +31,6 @@ def plot_loop(motion, result, path: str) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from mocapgeo.io.atomic import write_bytes
-    from mocapgeo.loop.loopify import in_place_motions
-    from mocapgeo.plot.stick import draw_strip, point_parents
-    from mocapgeo.body.kinematics import world_positions
 
     m = result.window.n_frames
     before, after = result.before, result.after
