@@ -1,194 +1,198 @@
-"""Benchmark of BVH input/output: a 100,000-frame BVH read against plain ``numpy.loadtxt``.
+"""Benchmark of reading BVH motion blocks: numpy's parsers against a compiled (numba) one.
 
-The file is generated in a temporary folder (never committed) by repeating the motion rows of
-a real BVH (MotionBuilder's ``16_15.bvh`` from the shared data, else the sample ``16_15.amc``
-converted).  Reported, all measured in this run (best of ``--repeat``, one core):
+Rows read, each as text -> (F, C) float64, every value checked bit for bit against Python's
+``float()`` (correctly rounded):
 
-- ``read_bvh``: text -> Motion (hierarchy, header, every row checked, non-finite refused);
-- ``loadtxt``: ``numpy.loadtxt`` of the same rows only (no hierarchy, no checks): the floor;
-- ``load``: ``mocapgeo.io.load`` of the file (includes reading it from disk);
-- ``write_bvh`` of the motion and ``to_bvh`` of the 16_15 ASF/AMC take;
-- ``read_bvh`` and ``loadtxt`` again on a file of as many rows of the sample ``16_15.amc`` as
-  ``write_bvh`` writes them: shortest round-trip form, up to 17 significant digits (the case
-  that needs the compiled reader's Eisel-Lemire path);
-- ``read_bvh`` through each reader (``loadtxt``, the compiled one of ``io/_fastparse.py``),
-  and fresh Python processes loading each file with the default choice and with the compiled
-  reader forced (numba's start-up is then part of the time);
-- the compiled row reader's one-off costs in a fresh process: importing it (numba) and its
-  first call, compiling (empty cache) and loading the cached machine code.
+- a 100,000-frame BVH made in a temporary folder by repeating the rows of MotionBuilder's
+  ``16_15.bvh`` from the shared data (6 significant digits), else of the sample;
+- the sample ``16_15.amc`` as ``write_bvh`` writes it (shortest round-trip form, up to 17
+  significant digits), repeated to as many frames;
+- each shipped sample (``data/samples/*.amc``) as ``write_bvh`` writes it, as it is.
 
-    .venv/bin/python bench/io.py [--frames 100000] [--repeat 3]
+Readers: ``numpy.loadtxt`` (what ``read_bvh`` uses), ``numpy.fromstring(sep=" ")``,
+``numpy.array(text.split(), float)``, and the compiled decimal parser that mocapgeo carried in
+``io/_fastparse.py`` (Clinger's fast path and Eisel-Lemire), read from the last commit that
+has it (``--baseline``), timed after its machine code is loaded.  Then ``read_bvh`` of the big
+file, and in fresh Pythons: importing ``mocapgeo.io`` and loading it, and importing numba and
+the compiled parser (the start-up a process pays before the compiled parser can run).
+
+All times are CPU seconds (best of ``--repeat``), so a busy machine slows them little.
+
+    .venv/bin/python bench/io.py [--frames 100000] [--repeat 3] [--results]
+
+``--results`` writes the tables to docs/results/io.md.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
 import tempfile
 import time
 
-from mocapgeo.threads import single_blas_thread
-
-single_blas_thread()              # one BLAS thread, as the command line runs (before numpy)
-
 import numpy as np
+from _history import module_at
 from _paths import ROOT, SAMPLES, SHARED
 
 sys.path.insert(0, str(ROOT))
-SOURCE_BVH = os.path.join(SHARED, "bvh", "cmu-imusim-motionbuilder", "16_15.bvh")
-SAMPLE_AMC = os.path.join(SAMPLES, "16_15.amc")
-#: issue 2's target for reading the 100,000-frame file
-TARGET_S = 1.0
+
+from mocapgeo.io import load, read_text
+from mocapgeo.io.bvh import read_bvh, write_bvh
+
+SOURCE_BVH = SHARED / "bvh" / "cmu-imusim-motionbuilder" / "16_15.bvh"
+SAMPLE_AMC = SAMPLES / "16_15.amc"
+RESULTS = ROOT / "docs" / "results" / "io.md"
+#: the compiled parser's module, as it was before numpy's parser replaced it
+FASTPARSE = "mocapgeo/io/_fastparse.py"
 
 
-def best(fn, repeat: int) -> float:
-    times = []
+def cpu(fn, repeat: int):
+    """(best CPU seconds of ``repeat`` calls, the last result)."""
+    best, out = float("inf"), None
     for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+        t = time.process_time()
+        out = fn()
+        best = min(best, time.process_time() - t)
+    return best, out
 
 
-def big_bvh(folder: str, frames: int, text: str | None = None,
-            name: str = "big.bvh") -> tuple[str, str]:
-    """Write a ``frames``-row BVH into ``folder`` by repeating the rows of BVH ``text``
-    (default: the source file); returns (path, its rows only as text)."""
-    from mocapgeo.io import load, read_text
-    from mocapgeo.io.bvh import write_bvh
-
-    if text is None and os.path.isfile(SOURCE_BVH):
-        text = read_text(SOURCE_BVH)
-    elif text is None:
-        text = write_bvh(load(SAMPLE_AMC))
+def split_bvh(text: str) -> tuple[list[str], list[str]]:
+    """(header lines up to ``Frame Time``, motion rows) of BVH ``text``."""
     lines = text.split("\n")
     at = next(i for i, ln in enumerate(lines) if ln.strip().lower().startswith("frame time"))
-    head = [ln for ln in lines[:at + 1]]
-    rows = [ln for ln in lines[at + 1:] if ln.strip()]
+    return lines[:at + 1], [ln for ln in lines[at + 1:] if ln.strip()]
+
+
+def repeated(text: str, frames: int) -> tuple[str, str]:
+    """(BVH text, its rows' text) with the rows of ``text`` repeated to ``frames`` rows."""
+    head, rows = split_bvh(text)
     rows = (rows * (frames // len(rows) + 1))[:frames]
     head = [f"Frames: {frames}" if ln.strip().lower().startswith("frames") else ln
             for ln in head]
     body = "\n".join(rows) + "\n"
-    path = os.path.join(folder, name)
-    with open(path, "w") as fh:
-        fh.write("\n".join(head) + "\n" + body)
-    return path, body
+    return "\n".join(head) + "\n" + body, body
 
 
-#: run in a fresh Python: import the compiled row reader, then its first call on a tiny block
-_PROBE = ("import time; t = time.perf_counter(); from mocapgeo.io._fastparse import parse_rows; "
-          "t1 = time.perf_counter(); parse_rows(b'1 2.5', 2, 1); "
-          "print(t1 - t, time.perf_counter() - t1)")
-#: run in a fresh Python: import mocapgeo.io and load sys.argv[1] (compiled reader forced: argv[2])
-_FRESH_LOAD = ("import sys, time; t = time.perf_counter(); from mocapgeo.io import bvh, load; "
-               "bvh.COLD_MIN_BYTES = 0 if sys.argv[2] == 'forced' else bvh.COLD_MIN_BYTES; "
-               "load(sys.argv[1]); "
-               "print(time.perf_counter() - t, time.process_time())")
+def baseline_commit() -> str:
+    """The last commit holding FASTPARSE (HEAD if this tree still has it)."""
+    if (ROOT / FASTPARSE).exists():
+        return "HEAD"
+    gone = subprocess.run(["git", "log", "-1", "--format=%H", "--diff-filter=D", "--",
+                           FASTPARSE], cwd=ROOT, check=True, capture_output=True,
+                          text=True).stdout.strip()
+    return f"{gone}~1"
 
 
-def _fresh(code: str, *args: str, env: dict | None = None) -> list[float]:
-    import subprocess
+def readers(fastparse):
+    """name -> function(rows text, columns) -> (F, C) float64."""
+    def compiled(body, cols):
+        out = fastparse.parse_rows(body.encode("ascii"), cols, body.count("\n") + 1)
+        if out is None:
+            raise ValueError("the compiled parser gave up")
+        return out
 
-    out = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
-                         cwd=ROOT, check=True, env={**os.environ, **(env or {})}).stdout
-    return [float(x) for x in out.split()]
-
-
-def kernel_costs(tmp: str) -> str:
-    """Import and first-call times of the compiled row reader in fresh Pythons, as text:
-    with an empty numba cache (compiling) and with the cache that run left."""
-    env = {"NUMBA_CACHE_DIR": os.path.join(tmp, "numba-cache")}
-    imp, cold = _fresh(_PROBE, env=env)
-    _, cached = _fresh(_PROBE, env=env)
-    return f"import {imp:.3f} s, first call {cold:.3f} s compiling, {cached:.3f} s cached"
-
-
-def fresh_load(path: str, repeat: int) -> str:
-    """Best wall time of a fresh Python importing mocapgeo.io and loading ``path``, with the
-    reader chosen by the default policy and with the compiled reader forced."""
-    def run(mode: str) -> str:
-        times = [_fresh(_FRESH_LOAD, path, mode) for _ in range(repeat)]
-        return (f"{min(t[0] for t in times):.3f} s "
-                f"({min(t[1] for t in times):.3f} s CPU)")
-
-    return f"default choice {run('default')}, compiled reader forced {run('forced')}"
+    return {
+        "numpy.loadtxt": lambda body, cols: np.loadtxt(body.split("\n")[:-1], comments=None,
+                                                       ndmin=2, dtype=np.float64),
+        "numpy.fromstring": lambda body, cols: np.fromstring(body, sep=" ").reshape(-1, cols),
+        "numpy.array(split)": lambda body, cols: np.array(body.split(), dtype=np.float64
+                                                          ).reshape(-1, cols),
+        "compiled (numba)": compiled,
+    }
 
 
-def read_both_ways(text: str, path: str, repeat: int) -> tuple[float, float]:
-    """Best read_bvh times of ``text`` through ``loadtxt`` and through the compiled reader."""
-    from mocapgeo.io import bvh
-    from mocapgeo.io._fastparse import parse_rows
-
-    parse_rows(b"1", 1, 1)  # load the machine code before timing
-    fast_rows, cold = bvh._fast_rows, bvh.COLD_MIN_BYTES
-    try:
-        bvh._fast_rows = lambda *a: None
-        t_slow = best(lambda: bvh.read_bvh(text, path), repeat)
-        bvh._fast_rows, bvh.COLD_MIN_BYTES = fast_rows, 0
-        t_fast = best(lambda: bvh.read_bvh(text, path), repeat)
-    finally:
-        bvh._fast_rows, bvh.COLD_MIN_BYTES = fast_rows, cold
-    return t_slow, t_fast
+def measure(label: str, body: str, funcs: dict, repeat: int) -> list[str]:
+    """Table rows: each reader's CPU time, its ratio to loadtxt, whether every bit is right."""
+    cols = len(body.split("\n", 1)[0].split())
+    exact = np.array([float(t) for t in body.split()]).reshape(-1, cols)
+    rows, base = [], None
+    for name, fn in funcs.items():
+        t, out = cpu(lambda fn=fn: fn(body, cols), repeat)
+        base = t if base is None else base
+        same = out.shape == exact.shape and np.array_equal(out.view(np.int64),
+                                                           exact.view(np.int64))
+        rows.append(f"| {label} | {name} | {t:.3f} | {t / base:.2f} | "
+                    f"{'yes' if same else 'NO'} |")
+    return rows
 
 
-def _verdict(t: float) -> str:
-    return f"target <= {TARGET_S:g} s: {'met' if t <= TARGET_S else 'MISSED'}"
+def fresh(code: str, *args: str) -> float:
+    """CPU seconds a fresh Python reports for ``code`` (its last printed number)."""
+    out = subprocess.run([sys.executable, "-c", code, *args], cwd=ROOT, check=True,
+                         capture_output=True, text=True,
+                         env={**os.environ, "PYTHONPATH": str(ROOT)}).stdout
+    return float(out.split()[-1])
+
+
+#: a fresh Python: import mocapgeo.io and load argv[1]; prints its CPU seconds
+FRESH_LOAD = ("import time; from mocapgeo.io import load; import sys; load(sys.argv[1]); "
+              "print(time.process_time())")
+#: a fresh Python: import numba and the compiled parser (folder argv[1]), parse a tiny block
+FRESH_NUMBA = ("import sys, time; sys.path.insert(0, sys.argv[1]); "
+               "from baseline_fastparse import parse_rows; parse_rows(b'1 2.5', 2, 1); "
+               "print(time.process_time())")
+#: a fresh Python that only starts (the floor of both)
+FRESH_EMPTY = "import time; print(time.process_time())"
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=100_000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--baseline", default=None, help="commit of the compiled parser")
+    ap.add_argument("--results", action="store_true", help=f"write {RESULTS.relative_to(ROOT)}")
     args = ap.parse_args(argv)
 
-    from mocapgeo.io import load, read_text
-    from mocapgeo.io.bvh import read_bvh, write_bvh
-    from mocapgeo.body.convert import to_bvh
+    commit = subprocess.run(["git", "rev-parse", args.baseline or baseline_commit()], cwd=ROOT,
+                            check=True, capture_output=True, text=True).stdout.strip()
+    fastparse = module_at(commit, FASTPARSE, "baseline_fastparse")
+    fastparse.parse_rows(b"1 2.5", 2, 1)          # compile or load its machine code first
+    funcs = readers(fastparse)
+    source = read_text(SOURCE_BVH) if SOURCE_BVH.is_file() else write_bvh(load(SAMPLE_AMC))
+    big_text, big = repeated(source, args.frames)
+    _, ours = repeated(write_bvh(load(SAMPLE_AMC)), args.frames)
+    src_name = SOURCE_BVH.name if SOURCE_BVH.is_file() else "16_15.amc"
+    table = ["| rows | reader | CPU s | / loadtxt | every bit right |",
+             "| --- | --- | ---: | ---: | --- |"]
+    table += measure(f"{args.frames} frames of {src_name} ({len(big) / 1e6:.0f} MB)", big,
+                     funcs, args.repeat)
+    table += measure(f"{args.frames} frames, 17 digits ({len(ours) / 1e6:.0f} MB)", ours,
+                     funcs, args.repeat)
+    for amc in sorted(SAMPLES.glob("*.amc")):
+        _, rows = split_bvh(write_bvh(load(str(amc))))
+        body = "\n".join(rows) + "\n"
+        table += measure(f"sample {amc.stem} ({len(rows)} frames)", body, funcs, args.repeat)
 
+    t_read, _ = cpu(lambda: read_bvh(big_text, "big.bvh"), args.repeat)
+    t_loadtxt, _ = cpu(lambda: funcs["numpy.loadtxt"](big, len(big.split("\n", 1)[0].split())),
+                       args.repeat)
     with tempfile.TemporaryDirectory() as tmp:
-        path, body = big_bvh(tmp, args.frames)
-        text = read_text(path)
-        size_mb = len(text) / 1e6
-        rows = body.split("\n")
-        t_loadtxt = best(lambda: np.loadtxt(rows, comments=None, ndmin=2), args.repeat)
-        # first, as a fresh process chooses (numba not loaded yet)
-        t_read = best(lambda: read_bvh(text, path), args.repeat)
-        t_load = best(lambda: load(path), args.repeat)
-        t_slow, t_fast = read_both_ways(text, path, args.repeat)
-        motion = read_bvh(text, path)
-        t_write = best(lambda: write_bvh(motion), 1)
-        fresh = fresh_load(path, args.repeat)
-        # the AMC converted: full-precision angles, written with up to 17 significant digits
-        path_w, body_w = big_bvh(tmp, args.frames, write_bvh(load(SAMPLE_AMC)), "ours.bvh")
-        written = read_text(path_w)
-        wrows = body_w.split("\n")
-        t_loadtxt_w = best(lambda: np.loadtxt(wrows, comments=None, ndmin=2), args.repeat)
-        t_slow_w, t_fast_w = read_both_ways(written, path_w, args.repeat)
-        size_w = len(written) / 1e6
-        fresh_w = fresh_load(path_w, args.repeat)
-        costs = kernel_costs(tmp)
-    amc = load(SAMPLE_AMC)
-    t_conv = best(lambda: to_bvh(amc), args.repeat)
-    print(f"BVH of {args.frames} frames x {motion.skeleton.n_channels} channels "
-          f"({size_mb:.1f} MB), source {'16_15.bvh' if os.path.isfile(SOURCE_BVH) else '16_15.amc'}")
-    print(f"  numpy.loadtxt of the rows   {t_loadtxt:7.3f} s   (baseline)")
-    print(f"  read_bvh (text -> Motion)   {t_read:7.3f} s   ratio {t_read / t_loadtxt:5.2f}"
-          f"   {_verdict(t_read)}   (reader as a fresh process chooses)")
-    print(f"    through loadtxt           {t_slow:7.3f} s   ratio {t_slow / t_loadtxt:5.2f}")
-    print(f"    compiled reader           {t_fast:7.3f} s   ratio {t_fast / t_loadtxt:5.2f}"
-          f"   {_verdict(t_fast)}")
-    print(f"  load (file -> Motion)       {t_load:7.3f} s   ratio {t_load / t_loadtxt:5.2f}")
-    print(f"  write_bvh                   {t_write:7.3f} s   ratio {t_write / t_loadtxt:5.2f}")
-    print(f"  fresh python, import + load: {fresh}")
-    print(f"16_15.amc as write_bvh writes it, rows repeated to {args.frames} frames "
-          f"({size_w:.1f} MB, up to 17 significant digits)")
-    print(f"  numpy.loadtxt of the rows   {t_loadtxt_w:7.3f} s   (baseline)")
-    print(f"  read_bvh through loadtxt    {t_slow_w:7.3f} s   ratio {t_slow_w / t_loadtxt_w:5.2f}")
-    print(f"  read_bvh, compiled reader   {t_fast_w:7.3f} s   ratio {t_fast_w / t_loadtxt_w:5.2f}")
-    print(f"  fresh python, import + load: {fresh_w}")
-    print(f"compiled row reader in a fresh python: {costs}")
-    print(f"to_bvh of 16_15.amc ({amc.n_frames} frames, 31 joints): {t_conv * 1e3:.1f} ms")
+        path = os.path.join(tmp, "big.bvh")
+        with open(path, "w") as fh:
+            fh.write(big_text)
+        empty = min(fresh(FRESH_EMPTY) for _ in range(args.repeat))
+        t_fresh = min(fresh(FRESH_LOAD, path) for _ in range(args.repeat)) - empty
+    kernel = ROOT / "build" / f"baseline-{commit[:7]}"
+    t_numba = min(fresh(FRESH_NUMBA, str(kernel)) for _ in range(args.repeat)) - empty
+    whole = [
+        "| step | CPU s |", "| --- | ---: |",
+        f"| numpy.loadtxt of the rows of the {args.frames}-frame file | {t_loadtxt:.3f} |",
+        f"| read_bvh of the file's text (hierarchy, header, rows, checks) | {t_read:.3f} |",
+        (f"| fresh Python: import mocapgeo.io, load the file (less an empty start) | "
+         f"{t_fresh:.3f} |"),
+        (f"| fresh Python: import numba and the compiled parser, first call (cached code) | "
+         f"{t_numba:.3f} |"),
+    ]
+    text = "\n".join(["# Reading BVH motion blocks", "",
+                      (f"Measured by `bench/io.py` (compiled parser of commit {commit[:12]};"
+                       f" numpy {np.__version__}; CPU seconds, best of {args.repeat})."), "",
+                      *table, "", *whole, ""])
+    print(text)
+    if args.results:
+        RESULTS.parent.mkdir(parents=True, exist_ok=True)
+        RESULTS.write_text(text)
     return 0
 
 

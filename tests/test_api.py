@@ -200,10 +200,11 @@ def test_heavy_calls_run_on_one_blas_thread_and_restore_the_callers():
 
 def doc_examples(path: Path) -> list[tuple[str, str]]:
     """(code, printed output) of each ```python block followed by a ```text block."""
+    import itertools
     import re
 
-    blocks = re.findall(r"```(python|text)\n(.*?)```", path.read_text(), flags=re.S)
-    return [(code, out) for (k1, code), (k2, out) in zip(blocks, blocks[1:])
+    blocks = re.findall(r"```(python|text)\n(.*?)```", path.read_text(), flags=re.DOTALL)
+    return [(code, out) for (k1, code), (k2, out) in itertools.pairwise(blocks)
             if k1 == "python" and k2 == "text"]
 
 

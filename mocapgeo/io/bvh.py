@@ -7,15 +7,14 @@ Reading is liberal in layout (tabs, runs of spaces, blank lines, CRLF, keyword c
 the end of a ``JOINT`` line) and strict in structure: every problem raises
 :class:`MocapError` ``path:line: what is wrong``.  Position channels *replace* the matching
 component of the joint's OFFSET (as Blender's importer reads them), see
-:mod:`mocapgeo.body.model`.  The motion block is parsed in bulk, by the compiled reader of
-:mod:`mocapgeo.io._fastparse` where that pays (large blocks, or numba already loaded), else by
-``numpy.loadtxt``; only when that fails is it re-read line by line to name the bad line.
+:mod:`mocapgeo.body.model`.  The motion block is parsed in bulk by ``numpy.loadtxt``
+(correctly rounded: the bits of Python's ``float()``); only when that fails is it re-read line
+by line to name the bad line.
 """
 
 from __future__ import annotations
 
 import re
-import sys
 import warnings
 
 import numpy as np
@@ -254,8 +253,8 @@ def _read_rows(lines: list[str], first: int, n_cols: int, n_frames: int, frames_
                path: str) -> np.ndarray:
     """(F, n_cols) values of the motion rows ``lines[first:]`` (blank lines skipped)."""
     body = lines[first:]
-    data = _fast_rows(body, n_cols, n_frames)
-    if data is None and n_cols > 0:
+    data = None
+    if n_cols > 0:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -273,42 +272,6 @@ def _read_rows(lines: list[str], first: int, n_cols: int, n_frames: int, frames_
                              path, frames_line)
         raise MocapError(f"Frames: says {n_frames} but {rows} rows follow", path, frames_line)
     return data
-
-
-#: the compiled row reader (:mod:`mocapgeo.io._fastparse`) and the module it needs
-_KERNEL, _NUMBA = "mocapgeo.io._fastparse", "numba"
-#: with numba already in the process, blocks of at least this many values (frames x channels)
-#: use the compiled reader: its first call then costs ~20 ms, each later call nothing
-WARM_MIN_VALUES = 20_000
-#: without numba, only blocks of at least this many bytes do: numba's start-up in a fresh
-#: process (import, target set-up, which imports scipy.linalg, cached code: 0.4-0.8 s) costs
-#: more than the reader saves over ``loadtxt`` (measured 3.4 ns a byte on 6-digit rows, 5.8 on
-#: 17-digit rows) on smaller blocks; here it is about even on 6-digit rows, a gain on longer
-COLD_MIN_BYTES = 128_000_000
-
-
-def _fast_rows(body: list[str], n_cols: int, n_frames: int) -> np.ndarray | None:
-    """The rows read by the compiled reader, or None (not worth it, or not the plain good case).
-
-    ``None`` hands over to ``loadtxt`` and the line-by-line diagnosis, which word all errors.
-    """
-    # a damaged Frames: count must not size the output: there are at most len(body) rows
-    max_rows = min(n_frames, len(body))
-    if n_cols < 1 or n_cols * max_rows < WARM_MIN_VALUES:
-        return None
-    warm = _KERNEL in sys.modules or _NUMBA in sys.modules
-    if not warm and sum(map(len, body)) < COLD_MIN_BYTES:
-        return None
-    try:
-        data = "\n".join(body).encode("ascii")
-    except UnicodeEncodeError:
-        return None
-    try:
-        from mocapgeo.io._fastparse import parse_rows
-    except (ImportError, RuntimeError, OSError):  # no numba, or nowhere to cache its code
-        return None
-    # more rows than max_rows -> None: the careful path counts them for its message
-    return parse_rows(data, n_cols, max_rows)
 
 
 def _diagnose_rows(body: list[str], first: int, n_cols: int, path: str) -> np.ndarray:

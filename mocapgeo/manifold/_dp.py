@@ -68,7 +68,7 @@ def move_table(max_step: int) -> tuple[np.ndarray, ...]:
 
 
 @njit(cache=True)
-def dp_warp_kernel(S, di, dj, start, ca, cc, w):  # pragma: no cover - compiled
+def dp_warp_kernel(S, di, dj, start, ca, cc, w):
     """Maximize the sum over a path's moves of sum_cells w * S[a, c].
 
     S: (Mb, Mg) float64 C-contiguous; move arrays from `move_table`, w = per-cell weights
@@ -142,7 +142,7 @@ def dp_warp_kernel(S, di, dj, start, ca, cc, w):  # pragma: no cover - compiled
 
 
 @njit(cache=True, fastmath=FAST)
-def inner_matrix(b, gt):  # pragma: no cover - compiled
+def inner_matrix(b, gt):
     """S = b g^T (Mb, Mg) from b (Mb, n) and gt = g^T (n, Mg), both C-contiguous.
 
     A plain loop rather than BLAS: one thread, and the same rounding on every machine.
@@ -163,7 +163,7 @@ def inner_matrix(b, gt):  # pragma: no cover - compiled
 # -- refinement of a warp's knots on the exact curve-level action ------------------------------
 
 @njit(cache=True, fastmath=FAST)
-def positions(w, cum, d, u, periodic, pos, cell, der, want_der):  # pragma: no cover
+def positions(w, cum, d, u, periodic, pos, cell, der, want_der):
     """Points (minus c_0) of g's cubic spline at knots u (cells of g) into pos (K+1, n), cells
     into cell (K+1,), and with want_der the derivatives d pos / d u into der (K+1, n).
 
@@ -200,7 +200,7 @@ def positions(w, cum, d, u, periodic, pos, cell, der, want_der):  # pragma: no c
 
 
 @njit(cache=True)
-def act(q, w, cum, d, u, periodic):  # pragma: no cover - compiled
+def act(q, w, cum, d, u, periodic):
     """SRV (K, n) of g's spline at knots u (K+1,) (cells of g), g = q (M, n) with its
     spline data w, cum, d (see `positions`).  A segment from an integer knot to the next one
     is the cell's chord: sqrt(K/M) q_cell exactly; an empty segment is 0."""
@@ -231,7 +231,7 @@ def act(q, w, cum, d, u, periodic):  # pragma: no cover - compiled
 
 
 @njit(cache=True, fastmath=FAST)
-def warp_objective(b, w, cum, d, u, periodic, want_step, step, floor):  # pragma: no cover
+def warp_objective(b, w, cum, d, u, periodic, want_step, step, floor):
     """cos of the angle between unit b (K, n) and g's spline resampled at knots u (K+1,).
 
     With want_step and a cos above floor (pass -inf for always; a trial step that does not
@@ -318,7 +318,7 @@ def warp_objective(b, w, cum, d, u, periodic, want_step, step, floor):  # pragma
 
 
 @njit(cache=True)
-def _thomas(sub, dia, sup, rhs):  # pragma: no cover - compiled
+def _thomas(sub, dia, sup, rhs):
     """Solve a tridiagonal system (sub[i] at (i, i-1), sup[i] at (i, i+1))."""
     nv = dia.shape[0]
     c = np.empty(nv)
@@ -335,7 +335,7 @@ def _thomas(sub, dia, sup, rhs):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _tridiagonal_step(grad, diag, off, periodic, step):  # pragma: no cover - compiled
+def _tridiagonal_step(grad, diag, off, periodic, step):
     """step = H^-1 grad for the knots' tridiagonal H (diag, off[j] couples j and j+1).
 
     Open: knots 0 and K are fixed.  Periodic: knot K is knot 0 (cyclic system, solved by
@@ -387,7 +387,7 @@ def _tridiagonal_step(grad, diag, off, periodic, step):  # pragma: no cover - co
 
 
 @njit(cache=True)
-def _legal(u, m, periodic, gap):  # pragma: no cover - compiled
+def _legal(u, m, periodic, gap):
     """Knots made increasing by at least gap; ends 0 and m (open) or u_K = u_0 + m (periodic)."""
     k = u.shape[0] - 1
     v = u.copy()
@@ -404,7 +404,7 @@ def _legal(u, m, periodic, gap):  # pragma: no cover - compiled
 
 
 @njit(cache=True, fastmath=FAST)
-def _segment(b, pa, pb, s, hk):  # pragma: no cover - compiled
+def _segment(b, pa, pb, s, hk):
     """(h b_s . q~_s, |Delta_s|) of the segment from point pa to point pb (both (n,))."""
     l2 = 0.0
     bd = 0.0
@@ -419,7 +419,7 @@ def _segment(b, pa, pb, s, hk):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def sweep_table(w, cum, d, periodic):  # pragma: no cover - compiled
+def sweep_table(w, cum, d, periodic):
     """g's spline points (M * SWEEP_POINTS, n) at the trial positions of `knot_sweep`:
     row c * SWEEP_POINTS + t is the point at c + (t + 1/2) / SWEEP_POINTS."""
     m, n = w.shape
@@ -434,7 +434,7 @@ def sweep_table(w, cum, d, periodic):  # pragma: no cover - compiled
 
 
 @njit(cache=True, fastmath=FAST)
-def knot_sweep(b, w, cum, d, u, periodic, gap, reach, table):  # pragma: no cover - compiled
+def knot_sweep(b, w, cum, d, u, periodic, gap, reach, table):
     """One pass over the knots, moving each to the best of SWEEP_POINTS trial positions per
     cell, in the cells within `reach` of the knot's own and between its neighbours, and of its
     mirror image across the nearest cell boundary.  table: the trial points, `sweep_table`.
@@ -536,7 +536,7 @@ def knot_sweep(b, w, cum, d, u, periodic, gap, reach, table):  # pragma: no cove
 
 @njit(cache=True)
 def _gauss_newton(b, w, cum, d, u, periodic, iterations, tol, max_move, gap,
-                  min_scale, max_scale):  # pragma: no cover - compiled
+                  min_scale, max_scale):
     """Gauss-Newton ascent of `warp_objective` from knots u; see `refine`."""
     m = w.shape[0]
     k = u.shape[0] - 1
@@ -573,7 +573,7 @@ def _gauss_newton(b, w, cum, d, u, periodic, iterations, tol, max_move, gap,
 
 @njit(cache=True)
 def refine(b, w, cum, d, u, periodic, iterations, tol, max_move, gap, min_scale,
-           max_scale, sweeps, reach):  # pragma: no cover - compiled
+           max_scale, sweeps, reach):
     """Gauss-Newton ascent of `warp_objective` over the knots, alternated with up to `sweeps`
     passes of `knot_sweep`; never ends below the start.
 
