@@ -24,7 +24,7 @@ from collections.abc import Mapping, Sequence
 
 from threadpoolctl import threadpool_limits
 
-from mocapgeo import io
+from mocapgeo import API, io
 from mocapgeo.blending import blend as blending
 from mocapgeo.blending.blend import BlendResult
 from mocapgeo.blending.mean import MeanResult, mean_motion
@@ -40,17 +40,7 @@ from mocapgeo.loop.loopify import LoopResult
 from mocapgeo.loop.loopify import loopify as loop_motion
 from mocapgeo.threads import BLAS_THREADS
 
-__all__ = [
-    "blend",
-    "cluster",
-    "distance",
-    "distance_matrix",
-    "load",
-    "loopify",
-    "mean",
-    "nearest",
-    "save",
-]
+__all__ = list(API)
 
 #: what the API takes wherever a motion is asked for
 MotionLike = Motion | str | os.PathLike
