@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from mocapgeo.errors import MocapError
 from mocapgeo.library import dataset
 from mocapgeo.io import matrix as matrix_io
+from mocapgeo.library import compute
 from mocapgeo.library import distance as dist
 from mocapgeo.library import pairs
 from mocapgeo.io.pair_cache import PairCache
@@ -225,17 +226,17 @@ def test_failed_pairs_are_reported_not_written(monkeypatch):
 
 
 def test_block_size_rule():
-    shape = dist.PAIR_SECONDS["shape"]
+    shape = compute.PAIR_SECONDS["shape"]
     assert pairs.block_size(1, 2, shape) == 1
     assert pairs.block_size(1653, 2, shape) == 104          # 8 blocks a worker
     assert pairs.block_size(100, 2, shape) == 17            # each at least 0.5 s of work
     assert pairs.block_size(10**6, 2, shape) == 2000        # each at most 60 s
     assert all(1 <= pairs.block_size(p, w, c) <= p for p in (1, 10, 10**6)
-               for w in (1, 2, 64) for c in dist.PAIR_SECONDS.values())
+               for w in (1, 2, 64) for c in compute.PAIR_SECONDS.values())
 
 
 def test_parallel_matrix_equals_serial_and_cache_resumes(tmp_path, monkeypatch):
-    monkeypatch.setattr(dist, "POOL_MIN_SECONDS", 0.0)  # use the pool even for a small job
+    monkeypatch.setattr(compute, "POOL_MIN_SECONDS", 0.0)  # use the pool even for a small job
     cs = synthetic_set(7)
     opts = dist.DistanceOptions("closed", cs.options)
     serial = dist.distance_matrix(cs, opts, jobs=1)

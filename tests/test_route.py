@@ -14,6 +14,7 @@ from mocapgeo.errors import MocapError
 from mocapgeo.io import load
 from mocapgeo.manifold.curves import resample, srv
 from mocapgeo.library import dataset
+from mocapgeo.library import compute
 from mocapgeo.library import distance as dist
 from mocapgeo.library.dataset import CurveOptions
 from mocapgeo.body.model import Skeleton
@@ -146,7 +147,7 @@ def test_subject16_routes_follow_the_labels():
 
 
 def test_routed_matrix_is_symmetric_and_the_same_for_any_jobs_and_order(monkeypatch):
-    monkeypatch.setattr(dist, "POOL_MIN_SECONDS", 0.0)  # use the pool even for a small job
+    monkeypatch.setattr(compute, "POOL_MIN_SECONDS", 0.0)  # use the pool even for a small job
     opts = dist.options("shape", 30)
     assert opts.curve.route_weight > 0
     serial = dist.distance_matrix(SAMPLE_FILES, opts, jobs=1)

@@ -23,6 +23,8 @@ import sys
 from collections.abc import Mapping, Sequence
 
 from mocapgeo.errors import MocapError
+from mocapgeo.io import read_text
+from mocapgeo.io.atomic import write_text
 
 HEADER = ("name", "label")
 #: first line of a DESCRIPTIONS.tsv
@@ -149,9 +151,6 @@ def subject16_labels(text: str, path: str | None = None) -> tuple[dict[str, str]
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m mocapgeo.io.labels DESCRIPTIONS.tsv OUTDIR``: write the two label files."""
-    from mocapgeo.io import read_text
-    from mocapgeo.io.atomic import write_text
-
     args = list(sys.argv[1:] if argv is None else argv)
     if len(args) != 2:
         sys.stderr.write("usage: python -m mocapgeo.io.labels DESCRIPTIONS.tsv OUTDIR\n")

@@ -28,11 +28,10 @@ not depend on ``jobs`` or on the order of the inputs.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from mocapgeo.body.model import Motion
 from mocapgeo.errors import MocapError
@@ -45,16 +44,11 @@ from mocapgeo.library.dataset import (
     CurveOptions,
     CurveSet,
 )
-from mocapgeo.library.pairs import block_size, canonical, pair_block
-from mocapgeo.threads import BLAS_THREADS
+from mocapgeo.library.compute import compute_pairs
 
 METRICS = ("l2", "open", "closed", "shape")
 #: the metric used when none is asked for (see docs/sections/distance.md for the evidence)
 DEFAULT_METRIC = "shape"
-#: rough seconds per pair at M = 100 on one core (bench/matrix.py), to decide on a pool
-PAIR_SECONDS = {"l2": 2e-5, "open": 3e-5, "closed": 0.06, "shape": 0.03}
-#: serial work (estimated seconds) below which -j runs in-process: a process pool takes ~0.5 s
-POOL_MIN_SECONDS = 2.0
 
 
 @dataclass(frozen=True)
@@ -105,103 +99,6 @@ def options(metric: str = DEFAULT_METRIC, samples: int = DEFAULT_SAMPLES,
     defaults = METRIC_DEFAULTS.get(metric, METRIC_DEFAULTS[DEFAULT_METRIC])  # unknown: refused
     chosen = {k: defaults[k] if v is None else v for k, v in given.items()}
     return DistanceOptions(metric, CurveOptions(samples, root_weight=root_weight, **chosen))
-
-
-# -- many pairs --------------------------------------------------------------------------------
-
-_WORKER: dict = {}
-
-
-def _init_worker(prepared, metric: str) -> None:
-    threadpool_limits(BLAS_THREADS)  # for library callers too, whose environment may not say
-    _WORKER["prepared"] = prepared
-    _WORKER["metric"] = metric
-
-
-def _worker_block(pairs: np.ndarray):
-    return pair_block(_WORKER["prepared"], pairs, _WORKER["metric"])
-
-
-def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts: DistanceOptions,
-                  jobs: int = 1, cache=None,
-                  progress: Callable[[int, int], None] | None = None,
-                  on_failure: Callable[[int, int, str], None] | None = None,
-                  prepared=None, scheduler: str | None = None) -> np.ndarray:
-    """Distances of ``pairs`` (indices into ``cs``) -> (P,) float64, NaN where a pair failed.
-
-    Each pair is put in canonical order first; pairs found in ``cache`` (a PairCache) are not
-    recomputed, new ones are added to it block by block.  jobs > 1 runs the blocks on a
-    process pool (forkserver), the prepared curves sent once to each worker.  progress(done,
-    total) is called as blocks finish; on_failure(i, j, message) for each failed pair.
-    scheduler: run the blocks on Dask instead ('local' or tcp://HOST:PORT, see
-    :mod:`mocapgeo.library.dask_backend`; ``jobs`` is then the LocalCluster's worker count).
-    """
-    from mocapgeo.library.dataset import prepare
-
-    canon = np.array([canonical(cs.keys, i, j) for i, j in pairs], dtype=np.intp).reshape(-1, 2)
-    values = np.full(len(canon), np.nan)
-    todo = []
-    for r, (i, j) in enumerate(canon):
-        hit = None if cache is None else cache.get(cs.keys[i], cs.keys[j])
-        if hit is None:
-            todo.append(r)
-        else:
-            values[r] = hit
-    total, done = len(canon), len(canon) - len(todo)
-    if progress:
-        progress(done, total)
-    if not todo:
-        return values
-    if prepared is None:
-        prepared = prepare(cs.curves, opts.metric, cs.options.route_weight)
-    todo = np.asarray(todo, dtype=np.intp)
-    workers = max(1, min(int(jobs), len(todo)))
-    if len(todo) * PAIR_SECONDS[opts.metric] < POOL_MIN_SECONDS:
-        workers = 1  # starting the pool would cost more than it saves
-    size = block_size(len(todo), workers, PAIR_SECONDS[opts.metric])
-    blocks = [todo[s:s + size] for s in range(0, len(todo), size)]
-
-    def finish(rows, result):
-        nonlocal done
-        vals, fails = result
-        values[rows] = vals
-        failed = {r for r, _ in fails}
-        for r, msg in fails:
-            i, j = canon[rows[r]]
-            if on_failure:
-                on_failure(int(i), int(j), msg)
-        if cache is not None:
-            cache.put([(cs.keys[canon[rows[r]][0]], cs.keys[canon[rows[r]][1]], float(vals[r]))
-                       for r in range(len(rows)) if r not in failed])
-        done += len(rows)
-        if progress:
-            progress(done, total)
-
-    if scheduler is not None:
-        from mocapgeo.library import dask_backend
-
-        dask_backend.run_pairs(prepared, canon[todo], opts.metric, scheduler, jobs=jobs,
-                               on_block=lambda idx, result: finish(todo[idx], result))
-        return values
-    if workers == 1:
-        for rows in blocks:
-            finish(rows, pair_block(prepared, canon[rows], opts.metric))
-        return values
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    ctx = multiprocessing.get_context("forkserver" if os.name == "posix" else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
-                             initargs=(prepared, opts.metric)) as pool:
-        futures = {pool.submit(_worker_block, canon[rows]): rows for rows in blocks}
-        try:
-            for fut in as_completed(futures):
-                finish(futures[fut], fut.result())
-        except BaseException:
-            for fut in futures:
-                fut.cancel()
-            raise
-    return values
 
 
 class _Failures(list):

@@ -5,7 +5,7 @@
     canonical(keys, i, j) -> (i, j) or (j, i)                         the order a pair runs in
     block_size(n_pairs, workers, seconds_per_pair) -> pairs per block  the one block rule
 
-Block rule (in-process and process pool: ``seconds_per_pair`` from ``PAIR_SECONDS``; Dask: from
+Block rule (in-process and process pool: ``seconds_per_pair`` from ``compute.PAIR_SECONDS``; Dask: from
 a probe task, :mod:`mocapgeo.library.dask_backend`):
 
     B = ceil(P / (workers * BLOCKS_PER_WORKER)),  clamped to

@@ -130,10 +130,10 @@ def knn(probe, db, k: int, opts, norms: np.ndarray | None = None, jobs: int = 1,
 
     norms: :func:`shape_norms` of ``db`` (an index stores them; computed here when None: then
     every entry is prepared once, but only the unpruned pairs are computed).  Other arguments as
-    :func:`mocapgeo.library.distance.compute_pairs`.  A failed pair raises MocapError.
+    :func:`mocapgeo.library.compute.compute_pairs`.  A failed pair raises MocapError.
     """
     from mocapgeo.library.dataset import CurveSet
-    from mocapgeo.library.distance import compute_pairs
+    from mocapgeo.library.compute import compute_pairs
 
     if opts.metric != "shape":
         raise MocapError(f"the pruned search needs the shape metric, not {opts.metric}")
