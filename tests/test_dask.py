@@ -17,7 +17,13 @@ from mocapgeo.errors import MocapError
 from mocapgeo.library import dask_backend as db
 from mocapgeo.library import dataset
 from mocapgeo.library import distance as dist
-from mocapgeo.library import pairs
+from mocapgeo.library.pairs import (
+    BLOCKS_PER_WORKER,
+    MAX_BLOCK_SECONDS,
+    MIN_BLOCK_SECONDS,
+    block_size,
+    pair_block,
+)
 
 distributed = pytest.importorskip(
     "distributed", reason="dask.distributed is not installed (pip install 'mocapgeo[distributed]')")
@@ -35,14 +41,14 @@ SUBJECT16_TAKES = 12
 @settings(deadline=None, max_examples=200)
 @given(st.integers(1, 10**8), st.integers(1, 5000), st.floats(1e-7, 100.0))
 def test_block_rule(n_pairs, threads, cost):
-    b = pairs.block_size(n_pairs, threads, cost)
+    b = block_size(n_pairs, threads, cost)
     assert 1 <= b <= n_pairs
-    low = int(np.ceil(pairs.MIN_BLOCK_SECONDS / cost))
+    low = int(np.ceil(MIN_BLOCK_SECONDS / cost))
     if b < n_pairs:  # a block is never under the minimum of work, unless it is all there is
         assert b >= low
-    assert b * cost <= pairs.MAX_BLOCK_SECONDS + 1e-9 or b == min(low, n_pairs)
-    even = -(-n_pairs // (threads * pairs.BLOCKS_PER_WORKER))
-    if low <= even and even * cost <= pairs.MAX_BLOCK_SECONDS:
+    assert b * cost <= MAX_BLOCK_SECONDS + 1e-9 or b == min(low, n_pairs)
+    even = -(-n_pairs // (threads * BLOCKS_PER_WORKER))
+    if low <= even and even * cost <= MAX_BLOCK_SECONDS:
         assert b == even  # neither bound binds: ~BLOCKS_PER_THREAD blocks per thread
 
 
@@ -61,10 +67,10 @@ def test_probe_gives_the_values_of_a_block():
     pairs = np.array([(0, 1), (0, 2), (1, 2)])
     n, (values, failures), cost = db.probe_block(prepared, pairs, "shape", seconds=10.0)
     assert n == 3 and failures == [] and cost > 0
-    assert np.array_equal(values, pairs.pair_block(prepared, pairs, "shape")[0])
+    assert np.array_equal(values, pair_block(prepared, pairs, "shape")[0])
     n, (values, _), _ = db.probe_block(prepared, pairs, "shape", seconds=0.0)
     assert n == 2  # the warm-up pair, then one timed pair
-    assert np.array_equal(values, pairs.pair_block(prepared, pairs[:2], "shape")[0])
+    assert np.array_equal(values, pair_block(prepared, pairs[:2], "shape")[0])
 
 
 def test_unreachable_scheduler_is_one_clear_error(monkeypatch):
@@ -137,7 +143,7 @@ def test_a_worker_killed_mid_run_costs_nothing_but_time(cluster, source):
     pairs = _pairs(len(cs))
     if source == "samples":
         pairs = np.concatenate([pairs] * 8)  # enough blocks to kill a worker among them
-    expected, _ = pairs.pair_block(prepared, pairs, "shape")
+    expected, _ = pair_block(prepared, pairs, "shape")
     pids = client.run(os.getpid)
     killed = []
     delivered = np.zeros(len(pairs), dtype=int)

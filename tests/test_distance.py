@@ -15,7 +15,7 @@ from mocapgeo.library import dataset
 from mocapgeo.io import matrix as matrix_io
 from mocapgeo.library import compute
 from mocapgeo.library import distance as dist
-from mocapgeo.library import pairs
+from mocapgeo.library.pairs import PAIR_FUNCTIONS, block_size, pair_block
 from mocapgeo.io.pair_cache import PairCache
 from mocapgeo.library.dataset import CurveOptions, CurveSet
 
@@ -166,8 +166,8 @@ def test_open_distance_ignores_constant_offsets_and_speed_scale(offset, scale, s
     a = cs.curves[0]
     moved = offset + scale * a  # same shape of motion, other rest pose and amplitude
     q = dataset.prepare(np.stack([a, moved, cs.curves[1]]), "open")
-    assert pairs.pair_block(q, [[0, 1]], "open")[0][0] == pytest.approx(0.0, abs=2e-7)
-    d, fails = pairs.pair_block(q, [[0, 2], [1, 2]], "open")
+    assert pair_block(q, [[0, 1]], "open")[0][0] == pytest.approx(0.0, abs=2e-7)
+    d, fails = pair_block(q, [[0, 2], [1, 2]], "open")
     assert not fails and d[0] == pytest.approx(d[1], abs=1e-9)
 
 
@@ -182,7 +182,7 @@ def test_shape_distance_ignores_the_start_point_of_a_cycle(shift, seed):
         4 * np.pi * (t + shift / M + phase[::-1]))
     other = rng.uniform(0.3, 1, 5) * np.sin(2 * np.pi * (2 * t + phase))
     prepared = dataset.prepare(np.stack([cycle, later, other]), "shape")
-    d, fails = pairs.pair_block(prepared, [[0, 1], [0, 2]], "shape")
+    d, fails = pair_block(prepared, [[0, 1], [0, 2]], "shape")
     assert not fails
     assert d[0] < 1e-6 < d[1]
 
@@ -193,7 +193,7 @@ def test_closed_distance_is_a_geodesic_on_closed_curves():
     from mocapgeo.manifold import closed, sphere
 
     assert np.max(np.abs(closed.residual(q))) < 1e-8
-    d, _ = pairs.pair_block(q, [[0, 1]], "closed")
+    d, _ = pair_block(q, [[0, 1]], "closed")
     chord = float(sphere.distance(q[0], q[1]))
     assert chord - 1e-9 <= d[0] <= np.pi  # not shorter than the great circle of L2
 
@@ -218,7 +218,7 @@ def test_failed_pairs_are_reported_not_written(monkeypatch):
             raise ValueError("did not converge")
         return 1.0
 
-    monkeypatch.setitem(pairs.PAIR_FUNCTIONS, "l2", broken)
+    monkeypatch.setitem(PAIR_FUNCTIONS, "l2", broken)
     seen = []
     with pytest.raises(MocapError, match="3 of 6 pairs failed"):
         dist.distance_matrix(cs, dist.DistanceOptions("l2", cs.options), on_failure=seen.append)
@@ -227,11 +227,11 @@ def test_failed_pairs_are_reported_not_written(monkeypatch):
 
 def test_block_size_rule():
     shape = compute.PAIR_SECONDS["shape"]
-    assert pairs.block_size(1, 2, shape) == 1
-    assert pairs.block_size(1653, 2, shape) == 104          # 8 blocks a worker
-    assert pairs.block_size(100, 2, shape) == 17            # each at least 0.5 s of work
-    assert pairs.block_size(10**6, 2, shape) == 2000        # each at most 60 s
-    assert all(1 <= pairs.block_size(p, w, c) <= p for p in (1, 10, 10**6)
+    assert block_size(1, 2, shape) == 1
+    assert block_size(1653, 2, shape) == 104          # 8 blocks a worker
+    assert block_size(100, 2, shape) == 17            # each at least 0.5 s of work
+    assert block_size(10**6, 2, shape) == 2000        # each at most 60 s
+    assert all(1 <= block_size(p, w, c) <= p for p in (1, 10, 10**6)
                for w in (1, 2, 64) for c in compute.PAIR_SECONDS.values())
 
 
