@@ -13,10 +13,10 @@ from hypothesis import strategies as st
 from mocapgeo.body.model import Skeleton
 from mocapgeo.errors import MocapError
 from mocapgeo.io import load
-from mocapgeo.library import dataset, motion_curves
+from mocapgeo.library import compute, dataset, motion_curves
+from mocapgeo.manifold.curves import resample, srv
 from mocapgeo.library import distance as dist
 from mocapgeo.library.motion_curves import CurveOptions
-from mocapgeo.manifold.curves import resample, srv
 
 #: agreement asked of two routes of the same path (heights)
 TOL = 1e-9
@@ -146,7 +146,7 @@ def test_subject16_routes_follow_the_labels():
 
 
 def test_routed_matrix_is_symmetric_and_the_same_for_any_jobs_and_order(monkeypatch):
-    monkeypatch.setattr(dist, "POOL_MIN_SECONDS", 0.0)  # use the pool even for a small job
+    monkeypatch.setattr(compute, "POOL_MIN_SECONDS", 0.0)  # use the pool even for a small job
     opts = dist.options("shape", 30)
     assert opts.curve.route_weight > 0
     serial = dist.distance_matrix(SAMPLE_FILES, opts, jobs=1)

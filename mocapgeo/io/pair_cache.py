@@ -28,6 +28,7 @@ import os
 import stat
 import warnings
 
+from mocapgeo import __version__
 from mocapgeo.errors import MocapError, MocapWarning
 
 #: file name pattern of a cache file
@@ -75,8 +76,6 @@ class PairCache:
     """Pair distances of one option set in folder ``folder`` (created if missing)."""
 
     def __init__(self, folder: str, options: dict):
-        from mocapgeo import __version__
-
         self.folder = os.fspath(folder)
         spec = json.dumps({"options": options, "version": __version__}, sort_keys=True)
         digest = hashlib.sha256(spec.encode()).hexdigest()[:DIGEST_CHARS]

@@ -18,10 +18,9 @@ the product of the two spaces.
     distance_matrix(inputs, opts, jobs=1, cache=None, ...) -> DistanceMatrix
     nearest(probe, inputs, k, opts, ...) -> (probe name, names, distances)
     compute_pairs(curve_set, pairs, opts, ...) -> (P,) distances
-    pair_block(prepared, pairs, metric) -> ((B,) distances, failures)   the pure unit of work
 
-The pair loop is cut into blocks of index pairs; each block is computed by the pure function
-:func:`pair_block`, so the same function runs in-process, on a process pool (``jobs``) and on
+The pair loop is cut into blocks of index pairs (:func:`mocapgeo.library.pairs.block_size`);
+each block is computed by the pure function :func:`mocapgeo.library.pairs.pair_block`, so the same function runs in-process, on a process pool (``jobs``) and on
 a Dask cluster (``scheduler``, :mod:`mocapgeo.library.dask_backend`).  Each unordered pair is
 computed once in a canonical order, so the matrix is symmetric, has a zero diagonal and does
 not depend on ``jobs`` or on the order of the inputs.
@@ -29,15 +28,15 @@ not depend on ``jobs`` or on the order of the inputs.
 
 from __future__ import annotations
 
-import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from mocapgeo.body.model import Motion
 from mocapgeo.errors import MocapError
-from mocapgeo.library.dataset import CurveSet, Routed, route_distance
+from mocapgeo.library.dataset import CurveSet
 from mocapgeo.library.motion_curves import (
     DEFAULT_CHANNELS,
     DEFAULT_FEATURES,
@@ -46,18 +45,11 @@ from mocapgeo.library.motion_curves import (
     DEFAULT_SAMPLES,
     CurveOptions,
 )
+from mocapgeo.library.compute import compute_pairs
 
 METRICS = ("l2", "open", "closed", "shape")
 #: the metric used when none is asked for (evidence: README.md, "Choices, on subject 16")
 DEFAULT_METRIC = "shape"
-#: blocks handed to each worker at least, so that a slow block does not idle the others
-BLOCKS_PER_WORKER = 8
-#: most pairs in one block (keeps the progress bar and the cache moving)
-MAX_BLOCK = 64
-#: rough seconds per pair at M = 100 on one core (bench/matrix.py), to decide on a pool
-PAIR_SECONDS = {"l2": 2e-5, "open": 3e-5, "closed": 0.06, "shape": 0.03}
-#: serial work (estimated seconds) below which -j runs in-process: a process pool takes ~0.5 s
-POOL_MIN_SECONDS = 2.0
 
 
 @dataclass(frozen=True)
@@ -108,184 +100,6 @@ def options(metric: str = DEFAULT_METRIC, samples: int = DEFAULT_SAMPLES,
     defaults = METRIC_DEFAULTS.get(metric, METRIC_DEFAULTS[DEFAULT_METRIC])  # unknown: refused
     chosen = {k: defaults[k] if v is None else v for k, v in given.items()}
     return DistanceOptions(metric, CurveOptions(samples, root_weight=root_weight, **chosen))
-
-
-# -- one pair ----------------------------------------------------------------------------------
-
-def _l2(a: np.ndarray, b: np.ndarray) -> float:
-    """L2 distance on [0, 1] of two (M+1, n) curves, trapezoid rule (radians)."""
-    d2 = np.sum((a - b) ** 2, axis=1)
-    m = len(d2) - 1
-    return math.sqrt(max(float(d2.sum() - 0.5 * (d2[0] + d2[-1])) / m, 0.0))
-
-
-def _open(a: np.ndarray, b: np.ndarray) -> float:
-    from mocapgeo.manifold import sphere
-
-    return float(sphere.distance(a, b))
-
-
-def _closed(a: np.ndarray, b: np.ndarray) -> float:
-    """Path-straightening length, started from the curve of smaller bytes (so the value does
-    not depend on the pair's order, which follows the version-bearing content keys)."""
-    from mocapgeo.manifold import geodesic
-
-    return float(geodesic.distance(a, b, closed=True))
-
-
-def _shape(a, b) -> float:
-    from mocapgeo.manifold import reparam
-
-    return float(reparam.pair_distance(a, b))
-
-
-PAIR_FUNCTIONS: dict[str, Callable[[np.ndarray, np.ndarray], float]] = {
-    "l2": _l2, "open": _open, "closed": _closed, "shape": _shape}
-
-
-def pair_block(prepared, pairs: np.ndarray, metric: str
-               ) -> tuple[np.ndarray, list[tuple[int, str]]]:
-    """Distances of a block of pairs: the pure unit of work of every scheduler.
-
-    prepared: per-metric data of N curves from :func:`mocapgeo.library.dataset.metric_data` (a
-    :class:`mocapgeo.library.dataset.Routed` adds the weighted route distance in quadrature);
-    pairs: (B, 2) int indices into ``prepared``, each pair in its canonical order;
-    Returns (B,) distances (NaN where a pair failed) and [(row in block, message)] failures.
-    Each pair is computed on its own, so a value never depends on the block it is in.
-    """
-    f = PAIR_FUNCTIONS[metric]
-    routed = isinstance(prepared, Routed)
-    main = prepared.main if routed else prepared
-    pairs = np.asarray(pairs, dtype=np.intp).reshape(-1, 2)
-    out = np.full(len(pairs), np.nan)
-    failures = []
-    for r, (i, j) in enumerate(pairs):
-        try:
-            d = f(main[i], main[j])
-            if routed:
-                d = math.hypot(d, prepared.weight * route_distance(prepared.route[i],
-                                                                   prepared.route[j]))
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as e:
-            failures.append((r, str(e) or type(e).__name__))
-            continue
-        if not math.isfinite(d) or d < 0:
-            failures.append((r, f"the distance came out as {d}"))
-            continue
-        out[r] = d
-    return out, failures
-
-
-def canonical(keys: Sequence[str], i: int, j: int) -> tuple[int, int]:
-    """The order a pair is computed in: the curve of smaller content key first (ties: index).
-
-    A value then depends on the two curves only, not on their names or the input order.
-    """
-    return (i, j) if (keys[i], i) <= (keys[j], j) else (j, i)
-
-
-def block_size(n_pairs: int, workers: int) -> int:
-    """Pairs per block: ceil(P / (workers * BLOCKS_PER_WORKER)), between 1 and MAX_BLOCK."""
-    return max(1, min(MAX_BLOCK, -(-n_pairs // max(1, workers * BLOCKS_PER_WORKER))))
-
-
-# -- many pairs --------------------------------------------------------------------------------
-
-_WORKER: dict = {}
-
-
-def _init_worker(prepared, metric: str, main_pid: int) -> None:
-    from mocapgeo.library.workers import start_worker
-
-    start_worker(main_pid)
-    _WORKER["prepared"] = prepared
-    _WORKER["metric"] = metric
-
-
-def _worker_block(pairs: np.ndarray):
-    return pair_block(_WORKER["prepared"], pairs, _WORKER["metric"])
-
-
-def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts: DistanceOptions,
-                  jobs: int = 1, cache=None,
-                  progress: Callable[[int, int], None] | None = None,
-                  on_failure: Callable[[int, int, str], None] | None = None,
-                  prepared=None, scheduler: str | None = None) -> np.ndarray:
-    """Distances of ``pairs`` (indices into ``cs``) -> (P,) float64, NaN where a pair failed.
-
-    Each pair is put in canonical order first; pairs found in ``cache`` (a PairCache) are not
-    recomputed, new ones are added to it block by block.  jobs > 1 runs the blocks on a
-    process pool (forkserver), the prepared curves sent once to each worker.  progress(done,
-    total) is called as blocks finish; on_failure(i, j, message) for each failed pair.
-    scheduler: run the blocks on Dask instead ('local' or tcp://HOST:PORT, see
-    :mod:`mocapgeo.library.dask_backend`; ``jobs`` is then the LocalCluster's worker count).
-    """
-    from mocapgeo.library.dataset import metric_data
-
-    canon = np.array([canonical(cs.keys, i, j) for i, j in pairs], dtype=np.intp).reshape(-1, 2)
-    values = np.full(len(canon), np.nan)
-    todo = []
-    for r, (i, j) in enumerate(canon):
-        hit = None if cache is None else cache.get(cs.keys[i], cs.keys[j])
-        if hit is None:
-            todo.append(r)
-        else:
-            values[r] = hit
-    total, done = len(canon), len(canon) - len(todo)
-    if progress:
-        progress(done, total)
-    if not todo:
-        return values
-    if prepared is None:
-        prepared = metric_data(cs.curves, opts.metric, cs.options.route_weight)
-    todo = np.asarray(todo, dtype=np.intp)
-    workers = max(1, min(int(jobs), len(todo)))
-    if len(todo) * PAIR_SECONDS[opts.metric] < POOL_MIN_SECONDS:
-        workers = 1  # starting the pool would cost more than it saves
-    size = block_size(len(todo), workers)
-    blocks = [todo[s:s + size] for s in range(0, len(todo), size)]
-
-    def finish(rows, result):
-        nonlocal done
-        vals, fails = result
-        values[rows] = vals
-        failed = {r for r, _ in fails}
-        for r, msg in fails:
-            i, j = canon[rows[r]]
-            if on_failure:
-                on_failure(int(i), int(j), msg)
-        if cache is not None:
-            cache.put([(cs.keys[canon[rows[r]][0]], cs.keys[canon[rows[r]][1]], float(vals[r]))
-                       for r in range(len(rows)) if r not in failed])
-        done += len(rows)
-        if progress:
-            progress(done, total)
-
-    if scheduler is not None:
-        from mocapgeo.library import dask_backend
-
-        dask_backend.run_pairs(prepared, canon[todo], opts.metric, scheduler, jobs=jobs,
-                               on_block=lambda idx, result: finish(todo[idx], result))
-        return values
-    if workers == 1:
-        for rows in blocks:
-            finish(rows, pair_block(prepared, canon[rows], opts.metric))
-        return values
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    ctx = multiprocessing.get_context("forkserver" if os.name == "posix" else "spawn")
-    from mocapgeo.library.workers import stop_pool
-
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
-                             initargs=(prepared, opts.metric, os.getpid())) as pool:
-        try:
-            futures = {pool.submit(_worker_block, canon[rows]): rows for rows in blocks}
-            for fut in as_completed(futures):
-                finish(futures[fut], fut.result())
-        except BaseException:
-            stop_pool(pool)           # interrupted: the blocks in flight are not waited for
-            raise
-    return values
 
 
 class _Failures(list):
@@ -349,7 +163,8 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
             cache=None, progress=None, on_failure=None, asf: str | None = None,
             on_error=None, scheduler: str | None = None,
             note: Callable[[str], None] | None = None) -> tuple[str, list[str], np.ndarray]:
-    """The ``k`` motions of ``inputs`` nearest to ``probe`` (a path), without the full matrix.
+    """The ``k`` motions of ``inputs`` nearest to ``probe`` (a path or a Motion), without the
+    full matrix.
 
     Returns (probe name, names, distances) sorted by distance then name.  Entries with the
     probe's own content (the same file) are left out.  shape: the exact search of
@@ -360,9 +175,13 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
     if k < 1:
         raise MocapError(f"-k must be at least 1, not {k}")
     opts = opts or DistanceOptions()
-    from mocapgeo.library.dataset import is_index, load_set
+    from mocapgeo.library.dataset import is_index, load_set, motion_set
 
-    p, _ = prepared_set(load_set([probe], opts.curve, asf=asf), opts.metric, None)
+    if isinstance(probe, Motion):
+        probe_set = motion_set([probe], opts.curve)
+    else:
+        probe_set = load_set([str(probe)], opts.curve, asf=asf)
+    p, _ = prepared_set(probe_set, opts.metric, None)
     db = gather(inputs, opts.curve, asf=asf, on_error=on_error)
     keep = [i for i, key in enumerate(db.keys) if key != p.keys[0]]
     if not keep:
@@ -374,7 +193,7 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
 
         stored = {}
         for path in ([] if isinstance(inputs, CurveSet) else inputs):
-            if is_index(path):
+            if _is_path(path) and is_index(path):
                 stored.update(search.load_shape_norms(str(path)))
 
         def pruned_search(db):
@@ -407,21 +226,28 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
 
 def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
            on_error: Callable[[MocapError], None] | None = None) -> CurveSet:
-    """A CurveSet of motion paths and .npz indexes (or a CurveSet, checked), sorted by name.
+    """A CurveSet of motion paths, .npz indexes and Motions in memory (or a CurveSet, checked),
+    sorted by name.
 
-    An index must have been built with the same curve options (else MocapError).
+    An index must have been built with the same curve options (else MocapError).  A Motion
+    is named after its ``source`` (:func:`mocapgeo.library.dataset.motion_set`).
     """
-    from mocapgeo.library.dataset import is_index, load_index, load_set
+    from mocapgeo.library.dataset import is_index, load_index, load_set, motion_set
 
     if isinstance(inputs, CurveSet):
         sets = [inputs]
     else:
-        inputs = [str(p) for p in inputs]
+        inputs = list(inputs)
         if not inputs:
             raise MocapError("no motions given")
+        motions = [x for x in inputs if isinstance(x, Motion)]
+        paths = [str(p) for p in inputs if not isinstance(p, Motion) and _is_path(p)]
+        if len(motions) + len(paths) != len(inputs):
+            bad = next(x for x in inputs if not isinstance(x, Motion) and not _is_path(x))
+            raise MocapError(f"an input of type {type(bad).__name__} is neither a Motion nor a path;"
+                             " give Motions, motion file paths or .npz indexes")
         sets = []
-        files = [p for p in inputs if not is_index(p)]
-        for p in inputs:
+        for p in paths:
             if is_index(p):
                 ix = load_index(p)
                 if ix.options != curve_opts:
@@ -432,8 +258,11 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
                                      f" route_weight {o.route_weight:g}, features"
                                      f" {o.features}); rebuild it or use those options", p)
                 sets.append(ix)
+        files = [p for p in paths if not is_index(p)]
         if files:
             sets.append(load_set(files, curve_opts, asf=asf, on_error=on_error))
+        if motions:
+            sets.append(motion_set(motions, curve_opts))
     for s in sets:
         if s.options != curve_opts:
             raise MocapError(f"curves made with {s.options}, asked for {curve_opts}")
@@ -469,6 +298,8 @@ def prepared_set(cs: CurveSet, metric: str, on_error: Callable[[MocapError], Non
         raise MocapError("no motion could be read")
     cs = cs.subset(keep)
     return cs, metric_data(cs.curves, metric, cs.options.route_weight)
+def _is_path(x) -> bool:
+    return isinstance(x, (str, os.PathLike))
 
 
 def _open_cache(cache, opts: DistanceOptions):
