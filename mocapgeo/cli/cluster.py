@@ -47,7 +47,8 @@ PLOT_EXTENSIONS = (".png", ".svg", ".pdf")
 @click.pass_context
 def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tree_path,
             newick_path, plot_path, html_path, metric, samples, channels, root_weight,
-            heading_weight, route_weight, features, asf, cache_dir, jobs, quiet, verbose):
+            heading_weight, route_weight, features, joint_map, asf, cache_dir, jobs, quiet,
+            verbose):
     """Cluster a distance matrix (CSV/JSON from `mocapgeo distance`, or '-' for stdin), or
     motion files, folders, globs and .npz indexes (their matrix is computed as `distance`
     computes it, with the same options).
@@ -70,7 +71,8 @@ def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tr
 
     distance_args = {"metric": metric, "samples": samples, "channels": channels,
                      "root_weight": root_weight, "heading_weight": heading_weight,
-                     "route_weight": route_weight, "features": features, "asf": asf,
+                     "route_weight": route_weight, "features": features,
+                     "joint_map": joint_map, "asf": asf,
                      "cache_dir": cache_dir, "jobs": jobs}
     dm, source = _read_inputs(ctx, inputs, distance_args, rep)
     labels = None
@@ -170,11 +172,13 @@ def _motions_of(inputs, names, asf) -> dict:
 
 def _motions_matrix(paths, a, rep):
     """The distance matrix of motion files, computed as ``mocapgeo distance`` does."""
+    from mocapgeo.body.roles import load_joint_map
     from mocapgeo.cli.common import Progress, n_jobs
     from mocapgeo.library import distance as dist
 
     opts = dist.options(a["metric"], a["samples"], a["channels"], a["root_weight"],
-                        a["heading_weight"], a["route_weight"], a["features"])
+                        a["heading_weight"], a["route_weight"], a["features"],
+                        load_joint_map(a["joint_map"]).pairs)
     with Progress(rep, f"{a['metric']} pairs") as bar:
         return dist.distance_matrix(paths, opts, jobs=n_jobs(a["jobs"]), cache=a["cache_dir"],
                                     progress=bar, on_failure=rep.error, asf=a["asf"])

@@ -25,10 +25,17 @@ ROUTE_DEFAULT = 0.25
 def curve_options(f):
     """``--samples M``, ``--channels``, ``--features``, the weights and ``--asf`` (distance,
     index, cluster)."""
-    f = click.option("--features", type=click.Choice(["euler", "rotvec"]), default=None,
-                     help="Joint features: the Euler channels as the file has them, or each "
+    f = click.option("--joint-map", type=click.Path(dir_okay=False), default=None,
+                     help="TSV 'joint<TAB>role' naming joints the role finder does not know "
+                     "(--features bones; see docs/bodies.md).")(f)
+    f = click.option("--features", type=click.Choice(["euler", "rotvec", "bones"]),
+                     default=None,
+                     help="Joint features: the Euler channels as the file has them, each "
                      "joint's local rotation as a rotation vector (the same for any ASF axis "
-                     "or Euler order) [default: euler for l2, rotvec for the others and for index].")(f)
+                     "or Euler order), or the bones' world directions found by role (the same "
+                     "for any rig: compares files of different skeletons) [default: euler for "
+                     "l2, rotvec for the others and for index, bones when the inputs mix "
+                     "skeletons].")(f)
     f = click.option("--route-weight", type=FiniteFloat(min=0), default=None,
                      help="Weight of the root's route (its path on the ground from the first "
                      "frame, facing forward, in skeleton heights), compared beside the angle "
@@ -92,7 +99,7 @@ def _scheduler_address(ctx, param, value):
 @keep_going_option
 @verbosity_options
 def distance(inputs, metric, samples, channels, root_weight, heading_weight, route_weight,
-             features, asf, cache_dir, jobs, output, fmt, query, k, scheduler, keep_going, quiet,
+             features, joint_map, asf, cache_dir, jobs, output, fmt, query, k, scheduler, keep_going, quiet,
              verbose):
     """Distance matrix of motions (files, folders, globs, .npz indexes), sorted by name.
 
@@ -103,6 +110,7 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
     import time
 
     from mocapgeo import __version__
+    from mocapgeo.body.roles import load_joint_map
     from mocapgeo.cli.common import expand_inputs, n_jobs
     from mocapgeo.io import matrix as matrix_io
     from mocapgeo.library import distance as dist
@@ -113,7 +121,7 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
     rep = reporter(quiet, verbose)
     paths = expand_inputs(inputs, extensions=(".amc", ".bvh", ".npz"))
     opts = dist.options(metric, samples, channels, root_weight, heading_weight, route_weight,
-                        features)
+                        features, load_joint_map(joint_map).pairs)
     out_fmt = matrix_io.matrix_format(output, fmt)
     on_error = rep.error if keep_going else None
     workers = n_jobs(jobs)
@@ -151,8 +159,8 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
               help="Index file (.npz). An existing one is updated: unchanged files are reused.")
 @keep_going_option
 @verbosity_options
-def index(inputs, samples, channels, root_weight, heading_weight, route_weight, features, asf,
-          output, keep_going, quiet, verbose):
+def index(inputs, samples, channels, root_weight, heading_weight, route_weight, features,
+          joint_map, asf, output, keep_going, quiet, verbose):
     """Precompute the curves of a motion database into an .npz index.
 
     `mocapgeo distance db.npz ...` and `--query` then skip parsing and resampling.  Entries
@@ -161,6 +169,7 @@ def index(inputs, samples, channels, root_weight, heading_weight, route_weight, 
     """
     import os
 
+    from mocapgeo.body.roles import load_joint_map
     from mocapgeo.cli.common import expand_inputs
     from mocapgeo.errors import MocapError
     from mocapgeo.library import dataset
@@ -175,7 +184,8 @@ def index(inputs, samples, channels, root_weight, heading_weight, route_weight, 
                                 dataset.DEFAULT_HEADING_WEIGHT if heading_weight is None
                                 else heading_weight,
                                 dataset.DEFAULT_ROUTE_WEIGHT if route_weight is None
-                                else route_weight, features or dataset.DEFAULT_FEATURES)
+                                else route_weight, features or dataset.DEFAULT_FEATURES,
+                                load_joint_map(joint_map).pairs)
     old = None
     if os.path.exists(output):
         try:

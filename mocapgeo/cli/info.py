@@ -1,4 +1,4 @@
-"""``mocapgeo info``: joints, channels, frames, fps and duration of motion files."""
+"""``mocapgeo info``: joints, channels, frames, fps, duration and body roles of motion files."""
 
 from __future__ import annotations
 
@@ -14,9 +14,14 @@ from mocapgeo.cli.common import (
 )
 
 
-def describe(motion, path: str, skeleton_path: str | None) -> dict:
-    """Plain-data summary of a motion (what ``--json`` prints for one file)."""
+def describe(motion, path: str, skeleton_path: str | None, joint_map=None) -> dict:
+    """Plain-data summary of a motion (what ``--json`` prints for one file); ``roles`` maps
+    each body role found to its joint (:mod:`mocapgeo.body.roles`), ``missing_roles`` lists
+    the required roles not found."""
+    from mocapgeo.body.roles import find_roles
+
     sk = motion.skeleton
+    roles = find_roles(sk, joint_map)
     joints = []
     for j in sk.joints:
         chans = [f"{sk.channels[c].axis.upper()}{sk.channels[c].kind}" for c in j.channels]
@@ -35,6 +40,8 @@ def describe(motion, path: str, skeleton_path: str | None) -> dict:
         "duration": motion.duration,
         "angle_unit": sk.angle_unit,
         "joints": joints,
+        "roles": dict(roles.names),
+        "missing_roles": roles.missing(),
     }
 
 
@@ -46,7 +53,10 @@ def _text(d: dict, verbose: bool) -> str:
              f"  channels  {d['n_channels']}",
              f"  frames    {d['frames']}",
              f"  fps       {d['fps']:.6g} (frame time {d['frame_time']:.6g} s)",
-             f"  duration  {d['duration']:.3f} s"]
+             f"  duration  {d['duration']:.3f} s",
+             "  roles     " + (" ".join(f"{r}={j}" for r, j in d["roles"].items()) or "-")]
+    if d["missing_roles"]:
+        lines.append(f"  missing   {' '.join(d['missing_roles'])} (name them with --joint-map)")
     if verbose:
         width = max(len(j["name"]) for j in d["joints"])
         for j in d["joints"]:
@@ -59,19 +69,24 @@ def _text(d: dict, verbose: bool) -> str:
 @click.command(context_settings={"help_option_names": ["-h", "--help"]})
 @click.argument("inputs", nargs=-1, required=True)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON list, one object per file.")
+@click.option("--joint-map", type=click.Path(dir_okay=False), default=None,
+              help="TSV 'joint<TAB>role' naming joints the role finder does not know.")
 @asf_option
 @keep_going_option
 @verbosity_options
-def info(inputs, as_json, asf, keep_going, quiet, verbose):
-    """Joints, channels, frames, fps and duration of motion files (.amc, .bvh; '-' = BVH on
-    stdin). -v lists the joints and their channels."""
+def info(inputs, as_json, joint_map, asf, keep_going, quiet, verbose):
+    """Joints, channels, frames, fps, duration and the joints found for each body role
+    (pelvis, spine, neck, head, left/right hip, knee, ankle, toe, shoulder, elbow, wrist) of
+    motion files (.amc, .bvh; '-' = BVH on stdin). -v lists the joints and their channels."""
     import json
     import os
 
+    from mocapgeo.body.roles import load_joint_map
     from mocapgeo.cli.convert import load_input
     from mocapgeo.io import find_asf
 
     rep = reporter(quiet, verbose)
+    roles_map = load_joint_map(joint_map)
     paths = expand_inputs(inputs)
     described: list[dict] = []
 
@@ -80,7 +95,7 @@ def info(inputs, as_json, asf, keep_going, quiet, verbose):
         skel = None
         if path != "-" and os.path.splitext(path)[1].lower() == ".amc":
             skel = asf or find_asf(path)
-        d = describe(motion, path, skel)
+        d = describe(motion, path, skel, roles_map)
         described.append(d)
         if not as_json:
             click.echo(_text(d, verbose > 0))

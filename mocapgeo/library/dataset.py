@@ -48,9 +48,10 @@ from mocapgeo.errors import MocapError
 
 #: channel selections: joint rotations only, or with the root's rotation
 CHANNELS = ("joints", "rotations")
-#: what a joint contributes: its Euler channels as the file has them, or the rotation vector of
-#: its local rotation C E C^-1 (convention-free: mocapgeo.body.features)
-FEATURES = ("euler", "rotvec")
+#: what a joint contributes: its Euler channels as the file has them, the rotation vector of
+#: its local rotation C E C^-1 (convention-free: mocapgeo.body.features), or, for the whole
+#: body, its bones' world directions in its heading frame (rig-free: mocapgeo.body.directions)
+FEATURES = ("euler", "rotvec", "bones")
 #: default joint features of the SRV metrics and the index: rotvec scores as euler does on
 #: subject 16 and is exactly the same for any ASF calibration (axis) or Euler order, as another
 #: subject's files have (bench/experiments/cross_subject.py); l2 keeps the paper's Euler angles
@@ -64,7 +65,7 @@ MIN_FRAMES = 2
 #: largest closure residual |G(q)| accepted after projecting onto C^c
 CLOSURE_TOL = 1e-8
 #: tag and layout version of the index file; bump when its arrays change meaning
-INDEX_TAG = "mocapgeo-index-3"
+INDEX_TAG = "mocapgeo-index-4"
 #: default channel selection: joint rotations; the root's Euler channels are convention-specific,
 #: its heading column (below) carries the turn instead (bench/experiments/subject16_heading.py)
 DEFAULT_CHANNELS = "joints"
@@ -93,7 +94,11 @@ class CurveOptions:
     no heading column; route_weight: factor on the route term (:func:`route`, compared apart
     from the other columns), 0 = no route columns; features: 'euler' (the joints' Euler
     channels) or 'rotvec' (each joint's local rotation as a rotation vector, 3 columns a joint,
-    the same whatever the file's axes and Euler orders).
+    the same whatever the file's axes and Euler orders) or 'bones' (the world directions of
+    the body's segments found by role, in the body's heading frame: the same whatever the rig,
+    its rest pose and joint names; the heading column and the route are then the body's, from
+    the hips and shoulders and the pelvis); joint_map: (joint name, role) pairs naming joints
+    that the role finder does not know (``--joint-map``, used by 'bones').
     """
 
     samples: int = DEFAULT_SAMPLES
@@ -102,6 +107,7 @@ class CurveOptions:
     heading_weight: float = DEFAULT_HEADING_WEIGHT
     route_weight: float = DEFAULT_ROUTE_WEIGHT
     features: str = DEFAULT_FEATURES
+    joint_map: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self):
         if int(self.samples) < MIN_SAMPLES:
@@ -125,9 +131,16 @@ class CurveOptions:
         object.__setattr__(self, "root_weight", w)
         object.__setattr__(self, "heading_weight", hw + 0.0)
         object.__setattr__(self, "route_weight", rw + 0.0)
+        object.__setattr__(self, "joint_map", tuple((str(j), str(r)) for j, r in self.joint_map))
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """The options as plain data (JSON); ``joint_map`` only when one is given."""
+        d = asdict(self)
+        if self.joint_map:
+            d["joint_map"] = [list(p) for p in self.joint_map]
+        else:
+            del d["joint_map"]
+        return d
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,7 +150,9 @@ class CurveSet:
     names: unique display names (file stems, or relative paths when stems clash);
     paths: the files; sha256: hex digest of each file's bytes;
     keys: content key of each curve (file + skeleton digests + curve options), used by caches;
-    curves: (N, M+1, n) float64 radians, read-only; options: the CurveOptions used.
+    curves: (N, M+1, n) float64 radians, read-only; options: the CurveOptions used;
+    layouts: each curve's :func:`layout_key` ('' for the rig-free 'bones' features, which
+    compare across skeletons; empty tuple: all '').
     """
 
     names: tuple[str, ...]
@@ -146,13 +161,16 @@ class CurveSet:
     keys: tuple[str, ...]
     curves: np.ndarray
     options: CurveOptions
+    layouts: tuple[str, ...] = ()
 
     def __post_init__(self):
         c = np.array(self.curves, dtype=np.float64, copy=True)
         n = len(self.names)
         if c.ndim != 3 or c.shape[0] != n:
             raise ValueError(f"curves must be ({n}, M+1, n), got {c.shape}")
-        for f in ("names", "paths", "sha256", "keys"):
+        if not self.layouts:
+            object.__setattr__(self, "layouts", ("",) * n)
+        for f in ("names", "paths", "sha256", "keys", "layouts"):
             if len(getattr(self, f)) != n:
                 raise ValueError(f"{f} must hold {n} entries")
             object.__setattr__(self, f, tuple(str(x) for x in getattr(self, f)))
@@ -167,15 +185,21 @@ class CurveSet:
         idx = [int(i) for i in idx]
         return CurveSet(tuple(self.names[i] for i in idx), tuple(self.paths[i] for i in idx),
                         tuple(self.sha256[i] for i in idx), tuple(self.keys[i] for i in idx),
-                        self.curves[idx] if idx else self.curves[:0], self.options)
+                        self.curves[idx] if idx else self.curves[:0], self.options,
+                        tuple(self.layouts[i] for i in idx))
 
     @staticmethod
     def concat(sets: Sequence[CurveSet]) -> CurveSet:
-        """One set of the entries of ``sets`` in order (same options and dimension)."""
+        """One set of the entries of ``sets`` in order (same options and dimension).
+
+        MixedLayouts if their skeleton-specific curves come from different skeleton layouts."""
         sets = [s for s in sets if len(s)]
         if not sets:
             raise ValueError("no curves")
         first = sets[0]
+        kinds = {k for s in sets for k in s.layouts}
+        if len(kinds) > 1:
+            raise MixedLayouts(f"{first.paths[0]} and the other inputs have different skeletons")
         for s in sets[1:]:
             if s.options != first.options or s.curves.shape[1:] != first.curves.shape[1:]:
                 raise MocapError(f"{s.paths[0]}: its curves ({s.curves.shape[2]} channels,"
@@ -183,7 +207,32 @@ class CurveSet:
                                  f" ({first.curves.shape[2]} channels, {first.options})")
         return CurveSet(sum((s.names for s in sets), ()), sum((s.paths for s in sets), ()),
                         sum((s.sha256 for s in sets), ()), sum((s.keys for s in sets), ()),
-                        np.concatenate([s.curves for s in sets]), first.options)
+                        np.concatenate([s.curves for s in sets]), first.options,
+                        sum((s.layouts for s in sets), ()))
+
+
+class MixedLayouts(MocapError):
+    """Skeleton-specific curves (Euler channels, rotation vectors) of different skeletons met."""
+
+
+#: the features that compare motions of different skeletons
+RIG_FREE = "bones"
+
+
+def layout_key(skeleton) -> str:
+    """Hex digest of a skeleton's layout (joint names, parents, Euler orders, channels): two
+    skeletons have the same key iff :meth:`Skeleton.same_layout` holds."""
+    text = repr((skeleton.names, [j.parent for j in skeleton.joints],
+                 [j.euler for j in skeleton.joints],
+                 [(c.joint, c.kind, c.axis) for c in skeleton.channels]))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def rig_free(options: CurveOptions) -> CurveOptions:
+    """``options`` with the rig-free features, as a set mixing skeletons is compared."""
+    from dataclasses import replace
+
+    return replace(options, features=RIG_FREE)
 
 
 # -- hashing -----------------------------------------------------------------------------------
@@ -206,7 +255,7 @@ def content_key(file_sha: str, skeleton_sha: str, options: CurveOptions) -> str:
 
     text = (f"{file_sha}|{skeleton_sha}|{options.samples}|{options.channels}|"
             f"{options.root_weight!r}|{options.heading_weight!r}|{options.route_weight!r}|"
-            f"{options.features}|{__version__}")
+            f"{options.features}|{options.joint_map!r}|{__version__}")
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -252,34 +301,43 @@ def route(motion) -> np.ndarray:
     tall and a short actor walking the same route alike).  A straight walk runs along the
     first column; a 90-degree turn ends along the second.
     """
-    from mocapgeo.body.kinematics import UP, local_translations, skeleton_height
+    from mocapgeo.body.kinematics import local_translations
+
+    # the root has no parent: its local translation is its world position
+    return ground_path(motion, local_translations(motion, 0), heading(motion)[0])
+
+
+def ground_path(motion, position: np.ndarray, heading0: float) -> np.ndarray:
+    """(F, ROUTE_DIMS) a point's path (F, 3) on the ground from its first frame, turned by
+    minus ``heading0`` radians, in the motion's skeleton heights (:func:`route`)."""
+    from mocapgeo.body.kinematics import UP, skeleton_height
 
     height = skeleton_height(motion.skeleton)
     if not (np.isfinite(height) and height > 0):
         raise MocapError("the skeleton has no height to measure its route by",
                          motion.source or None)
-    p = local_translations(motion, 0)          # the root has no parent: its world position
-    u = UP
-    a, b = (u + 1) % 3, (u + 2) % 3          # forward at heading 0, and the way it turns to
-    da, db = p[:, a] - p[0, a], p[:, b] - p[0, b]
-    h0 = heading(motion)[0]
-    c, s = np.cos(h0), np.sin(h0)
+    a, b = (UP + 1) % 3, (UP + 2) % 3        # forward at heading 0, and the way it turns to
+    da, db = position[:, a] - position[0, a], position[:, b] - position[0, b]
+    c, s = np.cos(heading0), np.sin(heading0)
     return np.column_stack([c * da + s * db, c * db - s * da]) / height
 
 
 def motion_curve(motion, options: CurveOptions) -> np.ndarray:
     """(M+1, n) radians: the motion's selected angle channels, unwrapped, time-rescaled (with
-    ``features`` 'rotvec' the joints' rotation vectors replace their Euler channels); with
+    ``features`` 'rotvec' the joints' rotation vectors replace their Euler channels; with
+    'bones' the body's bone directions replace every angle channel); with
     ``heading_weight`` > 0 the weighted :func:`heading` is the next column; with
     ``route_weight`` > 0 the (unweighted) :func:`route` fills the last ``ROUTE_DIMS``."""
     from mocapgeo.manifold.curves import resample
 
+    if motion.n_frames < MIN_FRAMES:
+        raise MocapError(f"has {motion.n_frames} frame(s); a curve needs at least {MIN_FRAMES}",
+                         motion.source or None)
+    if options.features == "bones":
+        return resample(_body_columns(motion, options), options.samples)
     cols = channel_columns(motion.skeleton, options.channels)
     if len(cols) == 0:
         raise MocapError(f"no angle channels to compare (channels={options.channels!r})",
-                         motion.source or None)
-    if motion.n_frames < MIN_FRAMES:
-        raise MocapError(f"has {motion.n_frames} frame(s); a curve needs at least {MIN_FRAMES}",
                          motion.source or None)
     if options.features == "rotvec":
         from mocapgeo.body.features import joint_rotation_vectors
@@ -298,6 +356,21 @@ def motion_curve(motion, options: CurveOptions) -> np.ndarray:
     if options.route_weight > 0:
         angles = np.column_stack([angles, route(motion)])
     return resample(angles, options.samples)
+
+
+def _body_columns(motion, options: CurveOptions) -> np.ndarray:
+    """(F, n) the 'bones' columns: bone directions, weighted body heading, body route."""
+    from mocapgeo.body.directions import bone_directions
+    from mocapgeo.body.roles import JointMap, find_roles
+
+    roles = find_roles(motion.skeleton, JointMap(options.joint_map))
+    body = bone_directions(motion, roles)
+    cols = [body.directions]
+    if options.heading_weight > 0:
+        cols.append(options.heading_weight * body.heading[:, None])
+    if options.route_weight > 0:
+        cols.append(ground_path(motion, body.pelvis, body.heading[0]))
+    return np.column_stack(cols)
 
 
 def _display_names(paths: Sequence[str]) -> list[str]:
@@ -320,14 +393,27 @@ def load_set(paths: Sequence[str], options: CurveOptions, asf: str | None = None
 
     on_error: called with each file's MocapError, which is then left out; without it the first
     error is raised.  reuse: a CurveSet (an index) whose entries are taken as they are when
-    their content key matches (no parsing).  All motions must share one channel layout.
+    their content key matches (no parsing).  Motions of different skeleton layouts are
+    compared on their bodies: if they meet, the whole set is made with the rig-free features
+    (:func:`rig_free`, 'bones'), whatever ``options.features`` says.
     """
+    errors: list[MocapError] = []
+    try:
+        cs = _load_set(paths, options, asf, None if on_error is None else errors.append, reuse)
+    except MixedLayouts:
+        return load_set(paths, rig_free(options), asf, on_error, reuse)
+    for e in errors:
+        on_error(e)
+    return cs
+
+
+def _load_set(paths, options, asf, on_error, reuse) -> CurveSet:
+    """:func:`load_set` without the switch: MixedLayouts when layouts differ (not 'bones')."""
     from mocapgeo.io import load, load_skeleton
 
     known = {} if reuse is None else {k: i for i, k in enumerate(reuse.keys)}
     skeletons: dict[str, tuple[str, object]] = {}
-    kept, curves, shas, keys = [], [], [], []
-    layout = None
+    kept, curves, shas, keys, layouts = [], [], [], [], []
     for p in paths:
         try:
             sha = file_sha256(p)
@@ -337,18 +423,18 @@ def load_set(paths: Sequence[str], options: CurveOptions, asf: str | None = None
             skel_sha, skel = skeletons[skel_path] if skel_path else ("", None)
             key = content_key(sha, skel_sha, options)
             if key in known:
-                curve = reuse.curves[known[key]]
+                curve, layout = reuse.curves[known[key]], reuse.layouts[known[key]]
             else:
                 motion = load(p, asf=skel)
                 curve = motion_curve(motion, options)
-                if layout is None:
-                    layout = (p, motion.skeleton)
-                elif not motion.skeleton.same_layout(layout[1]):
-                    raise MocapError(f"its skeleton differs from {layout[0]}'s (joints or"
-                                     " channels); distances need one skeleton layout", p)
+                layout = "" if options.features == RIG_FREE else layout_key(motion.skeleton)
+            if layouts and layout != layouts[0]:
+                raise MixedLayouts(f"its skeleton differs from {kept[0]}'s", p)
             if curves and curve.shape != curves[0].shape:
                 raise MocapError(f"has {curve.shape[1]} angle channels, {kept[0]} has"
                                  f" {curves[0].shape[1]}; distances need one skeleton layout", p)
+        except MixedLayouts:
+            raise
         except MocapError as e:
             if on_error is None:
                 raise
@@ -358,10 +444,11 @@ def load_set(paths: Sequence[str], options: CurveOptions, asf: str | None = None
         curves.append(curve)
         shas.append(sha)
         keys.append(key)
+        layouts.append(layout)
     if not kept:
         raise MocapError("no motion could be read")
     return CurveSet(tuple(_display_names(kept)), tuple(kept), tuple(shas), tuple(keys),
-                    np.stack(curves), options)
+                    np.stack(curves), options, tuple(layouts))
 
 
 # -- per-metric preparation --------------------------------------------------------------------
@@ -450,6 +537,8 @@ def save_index(cs: CurveSet, path: str, shape_norms: np.ndarray | None = None) -
         root_weight=np.array(cs.options.root_weight),
         heading_weight=np.array(cs.options.heading_weight),
         route_weight=np.array(cs.options.route_weight), features=np.array(cs.options.features),
+        joint_map=np.array(cs.options.joint_map, dtype=str).reshape(-1, 2),
+        layouts=np.array(cs.layouts, dtype=str),
         **({} if shape_norms is None else {"shape_norms": np.asarray(shape_norms, np.float64)}))
     write_bytes(path, buf.getvalue())
 
@@ -463,10 +552,12 @@ def load_index(path: str) -> CurveSet:
                                  " 'mocapgeo index')", path)
             options = CurveOptions(int(z["samples"]), str(z["channels"]),
                                    float(z["root_weight"]), float(z["heading_weight"]),
-                                   float(z["route_weight"]), str(z["features"]))
+                                   float(z["route_weight"]), str(z["features"]),
+                                   tuple(tuple(p) for p in z["joint_map"].tolist())
+                                   if "joint_map" in z.files else ())
             return CurveSet(tuple(z["names"].tolist()), tuple(z["paths"].tolist()),
                             tuple(z["sha256"].tolist()), tuple(z["keys"].tolist()),
-                            z["curves"], options)
+                            z["curves"], options, tuple(z["layouts"].tolist()))
     except MocapError:
         raise
     except ValueError as e:

@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -44,7 +44,9 @@ from mocapgeo.library.dataset import (
     DEFAULT_SAMPLES,
     CurveOptions,
     CurveSet,
+    MixedLayouts,
     Routed,
+    rig_free,
     route_distance,
 )
 
@@ -101,14 +103,16 @@ METRIC_DEFAULTS = {
 def options(metric: str = DEFAULT_METRIC, samples: int = DEFAULT_SAMPLES,
             channels: str | None = None, root_weight: float = 1.0,
             heading_weight: float | None = None,
-            route_weight: float | None = None, features: str | None = None) -> DistanceOptions:
+            route_weight: float | None = None, features: str | None = None,
+            joint_map: tuple[tuple[str, str], ...] = ()) -> DistanceOptions:
     """DistanceOptions(metric, CurveOptions(samples, channels, root_weight, heading_weight,
-    route_weight, features)); None takes the metric's ``METRIC_DEFAULTS``."""
+    route_weight, features, joint_map)); None takes the metric's ``METRIC_DEFAULTS``."""
     given = {"channels": channels, "heading_weight": heading_weight,
              "route_weight": route_weight, "features": features}
     defaults = METRIC_DEFAULTS.get(metric, METRIC_DEFAULTS[DEFAULT_METRIC])  # unknown: refused
     chosen = {k: defaults[k] if v is None else v for k, v in given.items()}
-    return DistanceOptions(metric, CurveOptions(samples, root_weight=root_weight, **chosen))
+    return DistanceOptions(metric, CurveOptions(samples, root_weight=root_weight,
+                                                joint_map=joint_map, **chosen))
 
 
 # -- one pair ----------------------------------------------------------------------------------
@@ -325,6 +329,7 @@ def distance_matrix(inputs, opts: DistanceOptions | None = None, jobs: int = 1, 
 
     opts = opts or DistanceOptions()
     cs = gather(inputs, opts.curve, asf=asf, on_error=on_error)
+    opts = replace(opts, curve=cs.options)
     n = len(cs)
     cache = _open_cache(cache, opts)
     iu, ju = np.triu_indices(n, 1)
@@ -360,6 +365,11 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
 
     p = load_set([probe], opts.curve, asf=asf)
     db = gather(inputs, opts.curve, asf=asf, on_error=on_error)
+    if p.options != db.options or p.layouts[0] not in db.layouts:
+        curve = rig_free(opts.curve)
+        opts = replace(opts, curve=curve)
+        p = load_set([probe], curve, asf=asf)
+        db = gather(db.paths, curve, asf=asf, on_error=on_error)
     keep = [i for i, key in enumerate(db.keys) if key != p.keys[0]]
     if not keep:
         raise MocapError("the database holds nothing but the probe itself")
@@ -395,7 +405,9 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
            on_error: Callable[[MocapError], None] | None = None) -> CurveSet:
     """A CurveSet of motion paths and .npz indexes (or a CurveSet, checked), sorted by name.
 
-    An index must have been built with the same curve options (else MocapError).
+    An index must have been built with the same curve options (else MocapError), or with the
+    rig-free ones that a set mixing skeletons gets (:func:`dataset.load_set`).  Inputs of
+    different skeletons are compared with those: the set's options then say 'bones'.
     """
     from mocapgeo.library.dataset import is_index, load_index, load_set
 
@@ -410,6 +422,8 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
         for p in inputs:
             if is_index(p):
                 ix = load_index(p)
+                if ix.options == rig_free(curve_opts) != curve_opts:
+                    return gather(inputs, ix.options, asf=asf, on_error=on_error)
                 if ix.options != curve_opts:
                     raise MocapError(f"the index was built with --samples {ix.options.samples}"
                                      f" --channels {ix.options.channels} --root-weight"
@@ -422,9 +436,16 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
         if files:
             sets.append(load_set(files, curve_opts, asf=asf, on_error=on_error))
     for s in sets:
-        if s.options != curve_opts:
+        if s.options not in (curve_opts, rig_free(curve_opts)):
             raise MocapError(f"curves made with {s.options}, asked for {curve_opts}")
-    cs = CurveSet.concat(sets) if len(sets) > 1 else sets[0]
+    if len({s.options for s in sets}) > 1 and not isinstance(inputs, CurveSet):
+        return gather(inputs, rig_free(curve_opts), asf=asf, on_error=on_error)
+    try:
+        cs = CurveSet.concat(sets) if len(sets) > 1 else sets[0]
+    except MixedLayouts:
+        if isinstance(inputs, CurveSet) or curve_opts == rig_free(curve_opts):
+            raise
+        return gather(inputs, rig_free(curve_opts), asf=asf, on_error=on_error)
     if len(set(cs.names)) != len(cs.names):
         dup = sorted({x for x in cs.names if cs.names.count(x) > 1})
         raise MocapError(f"two inputs share the name {dup[0]!r} (give each motion once)")
