@@ -222,10 +222,11 @@ def test_durations_and_frame_rates(walk, run):
     assert res.motions[0].frame_time == pytest.approx(1 / 30)
 
 
-def test_different_layouts_are_refused(walk):
+def test_rig_without_roles_is_refused(walk):
     other = _synthetic(_chain(), 40, 10, 0, 0)
-    with pytest.raises(MocapError, match="same joints and channels"):
+    with pytest.raises(MocapError, match="no joint found for the role") as e:
         bl.blend(walk, other, [0.5])
+    assert "left_hip" in str(e.value) and "\n" not in str(e.value)
 
 
 def test_inputs_are_not_modified(walk, run):

@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from conftest import SAMPLES
 
@@ -75,16 +76,28 @@ def test_bad_input_one_line_exit_1(tmp_path):
     assert not out.exists()
 
 
-def test_layout_mismatch_is_a_clear_error(tmp_path):
+def test_other_layout_is_retargeted(tmp_path):
+    """A BVH of the same take has another channel layout than the ASF skeleton: it is
+    retargeted onto A's; s = 0 keeps A's body, s = 0.5 its pose (the foot fit may move the
+    root path of blends strictly between the inputs)."""
     from mocapgeo import io
+    from mocapgeo.body.kinematics import skeleton_height, world_positions
 
     src = io.load(WALK)
     sub = tmp_path / "other.bvh"
-    # a BVH of the same take has another channel layout than the ASF skeleton
     io.save(src, str(sub))
-    r = mg("blend", WALK, sub, "-s", 0.5, "--space", "open", "-o", tmp_path / "o.bvh")
-    assert r.returncode == 1
-    assert "same joints and channels" in r.stderr
+    out = tmp_path / "o_{s}.bvh"
+    r = mg("blend", WALK, sub, "-s", 0, "-s", 0.5, "--space", "open", "-o", out)
+    assert r.returncode == 0, r.stderr
+    p = world_positions(src)
+    height = skeleton_height(src.skeleton)
+    for s, relative in (("0.00", False), ("0.50", True)):
+        mo = io.load(str(tmp_path / f"o_{s}.bvh"))
+        q = world_positions(mo)
+        assert mo.n_frames == src.n_frames
+        if relative:
+            q, p = q - q[:, :1], p - p[:, :1]
+        assert np.abs(q - p).max() < 0.03 * height
 
 
 def test_mean_reports_convergence(tmp_path):

@@ -143,7 +143,11 @@ def layout(skeleton: Skeleton, rooted: bool) -> Layout:
 
 def make_clip(motion: Motion, start: int = 0, stop: int | None = None, closed: bool = False
               ) -> Clip:
-    """The :class:`Clip` of frames [start, stop) of ``motion`` (a loop window if ``closed``)."""
+    """The :class:`Clip` of frames [start, stop) of ``motion`` (a loop window if ``closed``),
+    made from its :func:`continuous_euler` channels (a function of the rotations only)."""
+    from mocapgeo.body.rotations import continuous_euler
+
+    motion = continuous_euler(motion)
     stop = motion.n_frames if stop is None else int(stop)
     start = int(start)
     if not (0 <= start < stop <= motion.n_frames) or stop - start < MIN_FRAMES:
@@ -276,24 +280,14 @@ def _extend_cycle(track: rootblend.RootTrack) -> rootblend.RootTrack:
                                frame=ext(track.frame, False))
 
 
-def check_layouts(a: Motion, b: Motion) -> None:
-    """MocapError unless both skeletons have the same joints and channels."""
-    ska, skb = a.skeleton, b.skeleton
-    if ska.same_layout(skb):
-        return
-    where = b.source or None
-    if ska.names != skb.names:
-        diff = sorted(set(ska.names) ^ set(skb.names))
-        what = (f"joints differ ({', '.join(diff[:5])}{'...' if len(diff) > 5 else ''})"
-                if diff else "joints are in another order")
-    else:
-        bad = next(i for i, (ja, jb) in enumerate(zip(ska.joints, skb.joints))
-                   if ja.parent != jb.parent or ja.euler != jb.euler
-                   or [ska.channels[c] for c in ja.channels]
-                   != [skb.channels[c] for c in jb.channels])
-        what = f"joint {ska.joints[bad].name!r} has other channels or rotation order"
-    raise MocapError(f"cannot blend with {a.source or 'A'}: {what}; both motions need the same"
-                     f" joints and channels", where)
+def conform(a: Motion, b: Motion) -> Motion:
+    """``b`` on ``a``'s skeleton layout: itself if it has it, else retargeted by body roles
+    (:func:`mocapgeo.body.retarget.retarget`; MocapError naming the roles either lacks)."""
+    if a.skeleton.same_layout(b.skeleton):
+        return b
+    from mocapgeo.body.retarget import retarget
+
+    return retarget(b, a.skeleton)
 
 
 # -- geometry --------------------------------------------------------------------------------
@@ -653,7 +647,7 @@ def prepare(a: Motion, b: Motion, space: str, windows=None, cycles=None
     """
     if space not in SPACES:
         raise ValueError(f"space must be one of {SPACES}, not {space!r}")
-    check_layouts(a, b)
+    b = conform(a, b)
     wins = windows or (None, None)
     if space == "open":
         clips = [make_clip(mo, *(win or (0, mo.n_frames))) for mo, win in zip((a, b), wins)]

@@ -56,7 +56,7 @@ def clips_for(motions: list[Motion], space: str) -> tuple[list[bl.Clip], list[di
     clips, cuts = [], []
     cache: dict = {}
     for i, mo in enumerate(motions):
-        bl.check_layouts(motions[0], mo)
+        mo = bl.conform(motions[0], mo)
         if space == "open":
             clips.append(bl.make_clip(mo))
             cuts.append({})

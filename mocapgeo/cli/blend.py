@@ -279,7 +279,7 @@ def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, li
          report_path, html_path, quiet, verbose):
     """Weighted Karcher mean of several motions (e.g. a typical walk), with its convergence.
 
-    Inputs: files, folders or globs.  All need the same joints and channels.
+    Inputs: files, folders or globs.  Inputs of other skeletons are retargeted onto the first's by body roles (docs/bodies.md).
     """
     from mocapgeo.cli.common import expand_inputs
 

@@ -227,9 +227,13 @@ def _summary(rep, src: str, r: dict, table: bool) -> None:
     row("pose gap, max (deg, eq. 10)", "pose_gap_max_deg")
     row("velocity gap (deg/s, eq. 11)", "velocity_gap_deg_s")
     row("seam jerk / median inside", "jerk_ratio", "{:.2f}")
-    row("world gap, max (eq. 12)", "world_gap_max")
+    row("world gap, max (body heights, eq. 12)", "world_gap_max_heights")
     row("world seam step / median step", "world_step_ratio", "{:.2f}")
+    row("world seam acceleration / median", "world_accel_ratio", "{:.2f}")
     c, root = r["change"], r["root"]
+    t.add_row("pose change RMS / max (body heights)", "",
+              f"{c['pose_rms_heights']:.3f} / {c['pose_max_heights']:.3f}"
+              f" ({c['worst_pose_point']})")
     t.add_row("angle change RMS / max (deg)", "",
               f"{c['rms_deg']:.2f} / {c['max_deg']:.2f}")
     dx, dz = root["displacement"]

@@ -347,7 +347,9 @@ def motion_curve(motion, options: CurveOptions) -> np.ndarray:
             root = motion.angles(motion.skeleton.columns("root_rotation"))
             angles = np.column_stack([options.root_weight * root, angles])
     else:
-        angles = motion.angles(cols)
+        from mocapgeo.body.rotations import continuous_euler
+
+        angles = continuous_euler(motion).angles(cols)
         if options.channels == "rotations" and options.root_weight != 1.0:
             root = np.isin(cols, motion.skeleton.columns("root_rotation"))
             angles[:, root] *= options.root_weight

@@ -35,6 +35,7 @@ from mocapgeo.loop import seam
 from mocapgeo.loop.window import Window, find_window, pose_features
 from mocapgeo.body.kinematics import GROUND, point_names, skeleton_height, world_positions
 from mocapgeo.body.model import Motion
+from mocapgeo.body.rotations import continuous_euler
 
 #: length channels join the curve at this many skeleton heights per radian
 LENGTH_PER_RADIAN = 0.5
@@ -199,6 +200,7 @@ def loopify(motion: Motion, start: int | None = None, end: int | None = None,
     """
     if anchor not in ANCHORS:
         raise ValueError(f"anchor must be one of {ANCHORS}, not {anchor!r}")
+    motion = continuous_euler(motion)       # the curve depends on the rotations only
     sk = motion.skeleton
     height = skeleton_height(sk) or 1.0
     features = pose_features(motion, height) if (start is None or end is None) else None
@@ -261,8 +263,11 @@ def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool)
     """Report dict: window, seam before/after (eqs. 10-12), angle changes, root displacement.
 
     Angles in degrees, velocity gaps in degrees per second, world distances in file length
-    units; 'jerk_ratio' = velocity change at the seam / median inside the loop; 'step_ratio' =
-    world step at the seam / median frame-to-frame movement (both 1 = as smooth as inside).
+    units and (``*_heights``) in skeleton heights; 'jerk_ratio' = velocity change at the seam /
+    median inside the loop; 'step_ratio' = world step at the seam / median frame-to-frame
+    movement; 'world_accel_ratio' = world acceleration at the seam / its median inside (all 1 =
+    as smooth as inside); 'change' gives the pose change of the loop against the window both
+    as angles and as joint positions (forward kinematics, in place, in skeleton heights).
     """
     sk = motion.skeleton
     win, split, lay, ramp = result.window, result.split, result.layout, result.ramp
@@ -277,6 +282,8 @@ def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool)
     wb, wa = both[:m + 1], both[m + 1:]
     w_before = seam.world_seam(wb[:m], wb[m])
     w_after = seam.world_seam(wa[:m], wa[m])
+    height = skeleton_height(sk) or 1.0
+    moved = np.linalg.norm(wa[:m] - wb[:m], axis=-1) / height      # (m, P) skeleton heights
     change = np.rad2deg(full[:m, :k] - x[:m, :k])
     rms = np.sqrt(np.mean(change ** 2, axis=0))
     mx = np.max(np.abs(change), axis=0)
@@ -292,7 +299,9 @@ def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool)
                 "median_jerk_deg": _num(np.rad2deg(a.median_jerk)),
                 "jerk_ratio": _num(a.jerk_ratio),
                 "world_gap_max": _num(w.gap.max()),
-                "world_step_ratio": _num(w.step_ratio)}
+                "world_gap_max_heights": _num(w.gap.max() / height),
+                "world_step_ratio": _num(w.step_ratio),
+                "world_accel_ratio": _num(w.accel_ratio)}
 
     return {
         "source": motion.source,
@@ -308,7 +317,10 @@ def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool)
                    "seam_ramp_frames": int(ramp), "in_place": bool(in_place)},
         "before": summary(a_before, w_before),
         "after": summary(a_after, w_after),
-        "change": {"rms_deg": _num(np.sqrt(np.mean(change ** 2))),
+        "change": {"pose_max_heights": _num(moved.max()),
+                   "pose_rms_heights": _num(np.sqrt(np.mean(moved ** 2))),
+                   "worst_pose_point": points[int(np.argmax(moved.max(axis=0)))],
+                   "rms_deg": _num(np.sqrt(np.mean(change ** 2))),
                    "rms_max_deg": _num(rms.max()), "max_deg": _num(mx.max()),
                    "worst_rms_channel": names[int(np.argmax(rms))],
                    "worst_max_channel": names[int(np.argmax(mx))]},

@@ -9,7 +9,10 @@ which equals frame 0 once closed).  With h the frame time:
 - seam jerk: the frame-to-frame velocity change where the played loop wraps,
   |c_1 - 2 c_0 + c_{M-1}|, against the median of |c_{k+1} - 2 c_k + c_{k-1}| inside the clip;
 - world gap (eq. 12): |W(end) - W(c_0)| per joint, and the world step where the loop wraps,
-  |W(c_0) - W(c_{M-1})|, against the median frame-to-frame movement of each joint.
+  |W(c_0) - W(c_{M-1})|, against the median frame-to-frame movement of each joint;
+- world acceleration at the seam: the joints' mean |W_1 - 2 W_0 + W_(M-1)| and
+  |W_0 - 2 W_(M-1) + W_(M-2)| (the larger), against the median of the same inside the clip:
+  1 = the seam is C1 in world space, as smooth as any frame.
 """
 
 from __future__ import annotations
@@ -49,6 +52,15 @@ class WorldSeam:
     gap: np.ndarray
     step: np.ndarray
     median_step: np.ndarray
+    seam_accel: float = 0.0
+    median_accel: float = 0.0
+
+    @property
+    def accel_ratio(self) -> float:
+        """World acceleration at the seam over its median inside (1 = C1 like any frame)."""
+        if self.median_accel > 0:
+            return self.seam_accel / self.median_accel
+        return 1.0 if self.seam_accel == 0 else float("inf")
 
     @property
     def step_ratio(self) -> float:
@@ -77,4 +89,9 @@ def world_seam(points: np.ndarray, end: np.ndarray) -> WorldSeam:
     gap = np.linalg.norm(e - w[0], axis=-1)
     step = np.linalg.norm(w[0] - w[-1], axis=-1)
     med = np.median(np.linalg.norm(np.diff(w, axis=0), axis=-1), axis=0)
-    return WorldSeam(gap, step, med)
+    played = np.concatenate([w[-2:], w, w[:1]])          # ..., M-2, M-1 | 0..M-1 | 0
+    acc = np.mean(np.linalg.norm(played[2:] - 2 * played[1:-1] + played[:-2], axis=-1), axis=1)
+    # acc[k] is at frame k - 1 of the clip (k = 0: frame M-1 before the wrap, k = 1: frame 0)
+    seam_acc = float(max(acc[0], acc[1]))
+    inner = acc[2:-1] if len(acc) > 4 else acc
+    return WorldSeam(gap, step, med, seam_acc, float(np.median(inner)))

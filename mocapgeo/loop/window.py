@@ -58,6 +58,12 @@ MAX_ANGLE_GAP = np.deg2rad(16.0)
 RMS_ANGLE_GAP = np.deg2rad(5.0)
 #: the full pairwise cost matrix is computed on at most this many frames (then refined)
 MAX_GRID = 1200
+#: scores and seam speeds are compared to this many decimals (they are of order 1), so that
+#: rounding noise (two files writing one pose differently) cannot break a tie between windows
+TIE_DECIMALS = 9
+#: angular accelerations (radians per frame) are kept to this many decimals before their
+#: median scales them: a take moving at constant speed has a median of rounding noise
+ACCEL_DECIMALS = 12
 
 
 @dataclass(frozen=True)
@@ -262,8 +268,9 @@ def find_window(motion: Motion, cycles: int | None = None,
               else STEADY_WEIGHT * _steadiness(x, period))
     stride = int(np.ceil(f / MAX_GRID))
     grid = np.arange(0, f, stride)
+    accel = np.round(feats.accel, ACCEL_DECIMALS)
     feats = Features(x, feats.speed / (np.median(feats.speed) or 1.0), feats.angles,
-                     feats.accel / (np.median(feats.accel) or 1.0))
+                     accel / (np.median(accel) or 1.0))
     best = _best_pair(feats, grid, steady, period, cycles, min_lag)
     if best is None:
         raise MocapError("no loop window fits (take too short for a whole cycle)",
@@ -297,6 +304,7 @@ def _best_pair(feats: Features, idx, steady, period, cycles, min_lag):
     score = np.where(ok, cost + 0.5 * (steady[idx][:, None] + steady[idx][None, :]), np.inf)
     if not np.isfinite(score).any():
         score = np.where(ok, cost, np.inf)
+    score = np.round(score, TIE_DECIMALS)
     rows, cols = np.nonzero(score <= (1.0 + SCORE_SLACK) * score.min())
     i, j = idx[rows], idx[cols]
     diff = np.abs(feats.angles[j] - feats.angles[i])
@@ -307,5 +315,6 @@ def _best_pair(feats: Features, idx, steady, period, cycles, min_lag):
     seam_speed = 0.5 * (feats.speed[i] + feats.speed[j]
                         + ACCEL_WEIGHT * (feats.accel[i] + feats.accel[j]))
     ok = gap <= 1.0
+    seam_speed, gap = np.round(seam_speed, TIE_DECIMALS), np.round(gap, TIE_DECIMALS)
     pick = int(np.argmin(np.where(ok, seam_speed, np.inf))) if ok.any() else int(np.argmin(gap))
     return int(i[pick]), int(j[pick])
