@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mocapgeo.body.kinematics import UP
+from mocapgeo.body.roles import REQUIRED
 from mocapgeo.errors import MocapError
 
 #: the segments (from role, to role): torso, the hips' and shoulders' left-right axes, limbs
@@ -33,8 +34,6 @@ SEGMENTS = (
     ("right_hip", "left_hip"), ("right_shoulder", "left_shoulder"),
 ) + tuple((f"{s}_{a}", f"{s}_{b}") for s in ("left", "right") for a, b in (
     ("hip", "knee"), ("knee", "ankle"), ("shoulder", "elbow"), ("elbow", "wrist")))
-#: the segments' roles, each once, in order
-SEGMENT_ROLES = tuple(dict.fromkeys(r for seg in SEGMENTS for r in seg))
 #: shortest rest length of a segment, as a fraction of the body's rest extent
 MIN_SEGMENT = 1e-6
 
@@ -84,11 +83,12 @@ class BodyFeature:
 
 
 def bone_directions(motion, roles) -> BodyFeature:
-    """The body feature of ``motion`` with ``roles`` (a RoleMap holding every segment role;
-    MocapError naming the missing roles otherwise, or a segment of no length)."""
+    """The body feature of ``motion`` with ``roles`` (a RoleMap holding every REQUIRED role,
+    which the segments use; MocapError naming the missing roles otherwise, or a segment of no
+    length)."""
     from mocapgeo.body.kinematics import world_positions
 
-    roles.require(SEGMENT_ROLES, motion.source or None)
+    roles.require(REQUIRED, motion.source or None)
     j = roles.joints
     rest = world_positions(type(motion)(motion.skeleton, np.zeros((1, motion.skeleton.n_channels)),
                                         motion.frame_time), end_sites=False)[0]
