@@ -136,3 +136,23 @@ def test_distances_ignore_the_triples(rewrite):
                                            opts.curve.route_weight)
                 d, _ = dist.pair_block(prepared, np.array([[0, 1], [2, 1]]), metric)
                 assert abs(d[0] - d[1]) < 1e-9
+
+
+@needs_shared
+def test_gimbal_joints_loop_by_their_rotations():
+    """MotionBuilder's 16_15.bvh bends its feet through gimbal lock (middle angle -90): the
+    chart curves them by rotation vectors, the loop keeps the pose within 0.03 of the height
+    of the window it came from, and decoding the window gives it back."""
+    from mocapgeo.body.rotations import RotationChart
+    from mocapgeo.loop.loopify import loopify
+
+    m = continuous_euler(shared("bvh/cmu-imusim-motionbuilder/16_15.bvh"))
+    cols = m.skeleton.rotation_columns()
+    chart = RotationChart(m, cols)
+    names = {m.skeleton.joints[m.skeleton.channels[cols[p[0]]].joint].name
+             for p, _, _ in chart.joints}
+    assert {"lfoot", "rfoot"} <= names
+    ang = m.angles(cols)
+    assert np.max(np.abs(chart.decode(chart.encode(ang), ang) - ang)) < 1e-9
+    r = loopify(m)
+    assert r.report["change"]["pose_max_heights"] < 0.03

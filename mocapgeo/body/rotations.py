@@ -110,3 +110,76 @@ def reexpress(motion: Motion, flips: np.ndarray, turns: np.ndarray) -> Motion:
     rot = sk.rotation_columns()
     frames[:, rot] += 2.0 * half * np.asarray(turns)[:, rot]
     return motion.with_frames(frames)
+
+
+#: a 3-channel joint whose middle Euler angle comes this close (radians) to gimbal lock
+#: (+-90 degrees for distinct axes, 0 or 180 for repeated ones) is curved by its rotation
+#: vector instead (:class:`RotationChart`)
+GIMBAL_MARGIN = np.deg2rad(25.0)
+
+
+class RotationChart:
+    """Rotation vectors for the joints whose Euler chart is stretched over a clip.
+
+    Near gimbal lock a small turn of a joint is a large change of two of its Euler angles, so
+    a correction spread over its channels (a loop's closure) turns it far.  For each such
+    joint (non-root, 3 rotation channels, middle angle within ``GIMBAL_MARGIN`` of the lock
+    on some frame of the clip) the chart replaces its three channels by the rotation vector of
+    E_ref^-1 E (E: the channel rotation, E_ref: its mean over the clip), radians, continuous
+    while the joint stays within 180 degrees of its mean; :meth:`decode` goes back to the
+    Euler triples nearest given ones.  Both depend on the rotations only.
+
+    joints: [(positions of the joint's 3 channels among ``columns``, Euler sequence,
+    E_ref)]; columns: the frame columns the curve holds (radians), in curve order.
+    """
+
+    def __init__(self, clip: Motion, columns):
+        from scipy.spatial.transform import Rotation
+
+        sk = clip.skeleton
+        columns = [int(c) for c in columns]
+        where = {c: k for k, c in enumerate(columns)}
+        degrees = sk.angle_unit == "deg"
+        self.joints = []
+        for i, j in enumerate(sk.joints):
+            cols = _rotation_columns(sk, j)
+            if i == 0 or len(cols) != 3 or not all(c in where for c in cols):
+                continue
+            rad = np.deg2rad(clip.frames[:, cols]) if degrees else clip.frames[:, cols]
+            rot = Rotation.from_euler(j.euler, rad)
+            with np.errstate(all="ignore"):
+                import warnings
+
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", UserWarning)
+                    middle = rot.as_euler(j.euler)[:, 1]
+            lock = np.pi / 2 if len(set(j.euler.lower())) == 3 else 0.0
+            near = (np.abs(np.abs(middle) - lock) if lock else
+                    np.minimum(np.abs(middle), np.pi - np.abs(middle)))
+            if np.min(near) < GIMBAL_MARGIN:
+                self.joints.append(([where[c] for c in cols], j.euler, rot.mean()))
+
+    def __bool__(self) -> bool:
+        return bool(self.joints)
+
+    def encode(self, angles: np.ndarray) -> np.ndarray:
+        """(F, k) radians of the columns -> the same with the charted joints' rotation vectors."""
+        from scipy.spatial.transform import Rotation
+
+        out = np.array(angles, dtype=np.float64, copy=True)
+        for pos, euler, ref in self.joints:
+            out[:, pos] = (ref.inv() * Rotation.from_euler(euler, angles[:, pos])).as_rotvec()
+        return out
+
+    def decode(self, values: np.ndarray, near: np.ndarray) -> np.ndarray:
+        """(F, k) chart values -> radians, each charted joint's triple the one nearest to
+        ``near`` (F, k) radians (the clip's own values, for continuity)."""
+        from scipy.spatial.transform import Rotation
+
+        from mocapgeo.body.features import euler_angles
+
+        out = np.array(values, dtype=np.float64, copy=True)
+        for pos, euler, ref in self.joints:
+            rot = ref * Rotation.from_rotvec(values[:, pos])
+            out[:, pos] = euler_angles(rot, euler, reference=near[:, pos])
+        return out

@@ -35,7 +35,7 @@ from mocapgeo.loop import seam
 from mocapgeo.loop.window import Window, find_window, pose_features
 from mocapgeo.body.kinematics import GROUND, point_names, skeleton_height, world_positions
 from mocapgeo.body.model import Motion
-from mocapgeo.body.rotations import continuous_euler
+from mocapgeo.body.rotations import RotationChart, continuous_euler
 
 #: length channels join the curve at this many skeleton heights per radian
 LENGTH_PER_RADIAN = 0.5
@@ -156,11 +156,12 @@ class _Layout:
     length: np.ndarray    # frame columns of length channels in the curve
     travels: bool         # two more curve columns: the periodic horizontal track
     scale: float          # length units per curve radian
+    chart: RotationChart  # joints curved by rotation vectors (near gimbal lock)
 
 
 def _curve(window: Motion, split: rootmotion.RootSplit, lay: _Layout) -> np.ndarray:
     """(M + 1, n) curve of the window (see the module docstring)."""
-    ang = window.angles(lay.rot)
+    ang = lay.chart.encode(window.angles(lay.rot))
     if len(lay.root_pos):
         ang[:, lay.root_pos] = split.angles
     parts = [ang, window.frames[:, lay.length] / lay.scale]
@@ -174,7 +175,12 @@ def _frames(template: np.ndarray, curve: np.ndarray, split: rootmotion.RootSplit
     """Frames (F, C) in file units from a curve (F, n), the other columns from ``template``."""
     out = np.array(template[:len(curve)], dtype=np.float64)
     k = len(lay.rot)
-    ang = np.array(curve[:, :k])
+    near = out[:, lay.rot]
+    if lay.chart:
+        near = np.deg2rad(near) if skeleton.angle_unit == "deg" else near
+        # the closing end (row M) lies beyond the template: near the first frame
+        near = np.vstack([near, near[:1]])[:len(curve)] if len(near) < len(curve) else near
+    ang = lay.chart.decode(np.array(curve[:, :k]), near)
     periodic = curve[:, k + len(lay.length):] * lay.scale if lay.travels else np.zeros(
         (len(curve), 2))
     h, root_ang = rootmotion.join_root(split, skeleton, periodic, ang[:, lay.root_pos],
@@ -211,7 +217,7 @@ def loopify(motion: Motion, start: int | None = None, end: int | None = None,
     rot = sk.rotation_columns()
     lay = _Layout(rot, np.nonzero(np.isin(rot, split.layout.rotation))[0],
                   _length_columns(motion, split.layout), split.layout.travels,
-                  LENGTH_PER_RADIAN * height)
+                  LENGTH_PER_RADIAN * height, RotationChart(window, rot))
     x = _curve(window, split, lay)
     try:
         qu, length = normalize(srv(x, closed=False))

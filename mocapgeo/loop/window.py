@@ -143,7 +143,10 @@ def pose_features(motion: Motion, height: float | None = None) -> Features:
     rel = _yaw_rotate(rel, -heading(rots[0]))
     height = height or skeleton_height(motion.skeleton) or 1.0
     x = rel.reshape(len(rel), -1) / height
-    ang = motion.angles()
+    from mocapgeo.body.rotations import RotationChart
+
+    # joints near gimbal lock by their rotation vectors, as loopify curves them
+    ang = RotationChart(motion, motion.skeleton.rotation_columns()).encode(motion.angles())
     span = max(1, round(VELOCITY_SPAN_S / motion.frame_time))
     vel = np.zeros_like(ang)
     if len(ang) > 1:
