@@ -136,3 +136,28 @@ def test_missing_segment_roles_raise():
     roles = find_roles(m.skeleton, JointMap((("lowerback", "spine"),)))
     with pytest.raises(MocapError, match="sit at one point"):
         bone_directions(m, roles)
+
+
+def test_mixed_index_answers_queries(tmp_path):
+    """An index of a folder mixing layouts holds 'bones' curves; the default options then
+    query it (a probe of either layout), and an AMC finds its own BVH conversion first."""
+    from mocapgeo.io import save
+
+    folder = tmp_path / "lib"
+    folder.mkdir()
+    for name in ("16_15", "16_35"):
+        save(sample_bvh(name), str(folder / f"{name}.bvh"))
+    save(sample("16_01"), str(folder / "16_01.amc"))
+    (folder / "16.asf").write_text((SAMPLES / "16.asf").read_text())
+    ix = tmp_path / "lib.npz"
+    env = dict(os.environ, NO_COLOR="1")
+    run = [sys.executable, "-m", "mocapgeo"]
+    done = subprocess.run([*run, "index", str(folder), "-o", str(ix), "-M", "30"],
+                          capture_output=True, text=True, check=False, env=env)
+    assert done.returncode == 0, done.stderr
+    assert dataset.load_index(str(ix)).options.features == "bones"
+    q = subprocess.run([*run, "distance", str(ix), "--query", str(SAMPLES / "16_15.amc"),
+                        "-M", "30", "-k", "1"], capture_output=True, text=True, check=False,
+                       env=env)
+    assert q.returncode == 0, q.stderr
+    assert q.stdout.splitlines()[1].split(",")[0] == "16_15"
