@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -129,12 +130,15 @@ def test_motion_inputs_match_the_distance_pipeline():
 
 
 @needs_shared
-def test_mixing_skeletons_is_refused():
+def test_mixing_skeletons_is_clustered_on_bodies():
+    """MotionBuilder's BVH of 16_15 beside the AMC samples: compared by bone directions, it
+    joins the AMC of its own take."""
     bvh = SHARED / "bvh" / "cmu-imusim-motionbuilder" / "16_15.bvh"
-    rc, stdout, err = run("cluster", SAMPLES / "16_15.amc", SAMPLES / "16_35.amc", bvh,
-                          "--metric", "l2")
-    assert rc == 1 and stdout == ""
-    assert "skeleton" in err and "Traceback" not in err
+    rc, stdout, err = run("cluster", SAMPLES / "16_15.amc", SAMPLES / "16_35.amc",
+                          SAMPLES / "16_01.amc", bvh, "--metric", "open", "-M", "30", "-k", "3")
+    assert rc == 0, err
+    rows = {os.path.basename(n): c for n, c in (ln.split(",") for ln in stdout.splitlines()[1:])}
+    assert rows["16_15.bvh"] == rows["16_15.amc"] != rows["16_35"]
 
 
 @needs_shared

@@ -179,13 +179,20 @@ def test_root_split_and_join_reproduce_the_window(turn):
 # -- loopify on synthetic data --------------------------------------------------------------
 
 
-def _played_seam(motion: Motion):
+def _played_seam(motion: Motion, result=None):
     """Joint-angle seam of a written loop played over and over, read from its frames.
 
     The root's rotation is left out: with a turning loop it carries the per-cycle turn, which
-    an engine chains like the travel (the report's own measure covers it, turned back).
+    an engine chains like the travel (the report's own measure covers it, turned back).  So
+    are the joints the loop curved by rotation vectors (near gimbal lock, where Euler angles
+    are no measure of smoothness): the world-space checks judge them.
     """
-    ang = motion.angles(motion.skeleton.columns("joint_rotation"))
+    cols = motion.skeleton.columns("joint_rotation")
+    if result is not None and result.layout.chart:
+        charted = {int(result.columns[p]) for pos, _, _ in result.layout.chart.joints
+                   for p in pos}
+        cols = np.array([c for c in cols if int(c) not in charted], dtype=np.intp)
+    ang = motion.angles(cols)
     return seam.angle_seam(ang, ang[0], motion.frame_time)
 
 
@@ -202,7 +209,7 @@ def check_loop(original: Motion, result):
     np.testing.assert_allclose(out.angles(result.columns)[:, ~_root_mask(out, result)],
                                result.after[:m][:, ~_root_mask(out, result)], atol=1e-9)
     # velocity change across the seam as played, against the median inside
-    played = _played_seam(out)
+    played = _played_seam(out, result)
     assert played.jerk_ratio <= JERK_RATIO, played
     assert r["after"]["jerk_ratio"] <= JERK_RATIO
     # world gap at the seam below the median frame-to-frame movement (in place)

@@ -70,7 +70,8 @@ def continuous_euler(motion: Motion) -> Motion:
             firsts.append(first)
             seconds.append(_alternative(first, j.euler))
         else:
-            values = np.unwrap(np.vstack([_wrap(rad[:1]), rad[1:]]), axis=0)
+            turns = np.round((_wrap(rad[0]) - rad[0]) / (2.0 * np.pi))   # whole turns only
+            values = np.unwrap(rad + 2.0 * np.pi * turns, axis=0)
             frames[:, cols] = np.rad2deg(values) if degrees else values
     if triples:
         first, second = np.stack(firsts, axis=1), np.stack(seconds, axis=1)  # (F, J3, 3)
@@ -116,6 +117,9 @@ def reexpress(motion: Motion, flips: np.ndarray, turns: np.ndarray) -> Motion:
 #: (+-90 degrees for distinct axes, 0 or 180 for repeated ones) is curved by its rotation
 #: vector instead (:class:`RotationChart`)
 GIMBAL_MARGIN = np.deg2rad(25.0)
+#: rotation-vector chart values are kept to this many decimals (radians): a joint that does
+#: not move has a chart of exact zeros, not of rounding noise
+CHART_DECIMALS = 12
 
 
 class RotationChart:
@@ -168,7 +172,8 @@ class RotationChart:
 
         out = np.array(angles, dtype=np.float64, copy=True)
         for pos, euler, ref in self.joints:
-            out[:, pos] = (ref.inv() * Rotation.from_euler(euler, angles[:, pos])).as_rotvec()
+            v = (ref.inv() * Rotation.from_euler(euler, angles[:, pos])).as_rotvec()
+            out[:, pos] = np.round(v, CHART_DECIMALS)
         return out
 
     def decode(self, values: np.ndarray, near: np.ndarray) -> np.ndarray:

@@ -55,7 +55,8 @@ class LoopResult:
 
     motion: the loop (M frames); window: the frames used; report: JSON-ready dict (see
     :func:`build_report`); before / after: (M + 1, k) / (M + 1, k) rotation channels in radians
-    of the original window and of the loop (its last row = the closing end, = row 0);
+    of the original window and of the loop (its last row = the closing end, = row 0), as
+    Euler angles also for the joints the curve holds as rotation vectors (``layout.chart``);
     columns: the rotation columns of ``before``/``after``; ramp: seam-ramp half-width (frames);
     curve_before / curve_after: the whole curves (M + 1, n); source_frames: the window's
     frames (M + 1, C) as read; split, layout: how the curve was built; displacement: (2,)
@@ -236,7 +237,12 @@ def loopify(motion: Motion, start: int | None = None, end: int | None = None,
     looped = motion.with_frames(frames)
     displacement = cycle_displacement(_frames(window.frames, full, split, lay, sk, False), split)
     k = len(rot)
-    result = LoopResult(looped, win, {}, x[:, :k], full[:, :k], rot, ramp, x, full,
+    own = window.angles(rot, unwrap=False)          # the window's channels, radians
+    closing = np.vstack([own[:m], own[:1]])         # the loop's end is its frame 0
+    before, after = lay.chart.decode(x[:, :k], own), lay.chart.decode(full[:, :k], closing)
+    if len(lay.root_pos):                           # the root's columns as the curve has them
+        before[:, lay.root_pos], after[:, lay.root_pos] = x[:, lay.root_pos], full[:, lay.root_pos]
+    result = LoopResult(looped, win, {}, before, after, rot, ramp, x, full,
                         window.frames, split, lay, displacement)
     return replace(result, report=build_report(motion, result, info, in_place))
 
