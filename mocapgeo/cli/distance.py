@@ -99,8 +99,8 @@ def _scheduler_address(ctx, param, value):
 @keep_going_option
 @verbosity_options
 def distance(inputs, metric, samples, channels, root_weight, heading_weight, route_weight,
-             features, joint_map, asf, cache_dir, jobs, output, fmt, query, k, scheduler, keep_going, quiet,
-             verbose):
+             features, joint_map, asf, cache_dir, jobs, output, fmt, query, k, scheduler,
+             keep_going, quiet, verbose):
     """Distance matrix of motions (files, folders, globs, .npz indexes), sorted by name.
 
     Each unordered pair is computed once; the matrix is symmetric with a zero diagonal and
