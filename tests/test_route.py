@@ -10,13 +10,13 @@ from conftest import ROOT, SAMPLES, SUBJECT16, needs_shared, sample, sample_bvh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mocapgeo.body.model import Skeleton
 from mocapgeo.errors import MocapError
 from mocapgeo.io import load
+from mocapgeo.manifold.curves import resample, srv
 from mocapgeo.library import dataset
 from mocapgeo.library import distance as dist
 from mocapgeo.library.dataset import CurveOptions
-from mocapgeo.manifold.curves import resample, srv
+from mocapgeo.body.model import Skeleton
 
 #: agreement asked of two routes of the same path (heights)
 TOL = 1e-9
@@ -161,8 +161,8 @@ def test_subject16_route_term_tells_the_paths_apart():
     """Walks and runs that go straight, veer, turn or stop (two takes each, one direction):
     with the route term every take's nearest neighbour shares its fine label."""
     from mocapgeo.io import read_text
-    from mocapgeo.io.labels import match_labels, read_labels
     from mocapgeo.library.evaluate import nn1_accuracy
+    from mocapgeo.io.labels import match_labels, read_labels
 
     takes = ("16_15", "16_16", "16_17", "16_18", "16_11", "16_12", "16_33", "16_34",
              "16_35", "16_36", "16_37", "16_38", "16_41", "16_42", "16_08", "16_57")
