@@ -320,8 +320,9 @@ def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, li
     """The average of several motions (e.g. a typical walk from many takes), each matched
     in time to the others first; -w makes some count more.
 
-    Inputs: files, folders or globs, all with the same joints and channels.  The summary says
-    how far each take is from the mean and whether the averaging settled (converged).
+    Inputs: files, folders or globs; inputs of other skeletons are retargeted onto the first's
+    by body roles (docs/bodies.md).  The summary says how far each take is from the mean and
+    whether the averaging settled (converged).
     """
     from mocapgeo.cli.common import expand_inputs
 

@@ -61,7 +61,8 @@ PLOT_EXTENSIONS = (".png", ".svg", ".pdf")
 @click.pass_context
 def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tree_path,
             newick_path, plot_path, html_path, metric, samples, channels, root_weight,
-            heading_weight, route_weight, features, asf, cache_dir, jobs, force, quiet, verbose):
+            heading_weight, route_weight, features, joint_map, asf, cache_dir, jobs, force, quiet,
+            verbose):
     """Group motions into families: a tree of which takes are most alike, cut into clusters.
 
     Input: a distance matrix (CSV/JSON from `mocapgeo distance`, '-' = stdin), or motion
@@ -93,7 +94,8 @@ def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tr
 
     distance_args = {"metric": metric, "samples": samples, "channels": channels,
                      "root_weight": root_weight, "heading_weight": heading_weight,
-                     "route_weight": route_weight, "features": features, "asf": asf,
+                     "route_weight": route_weight, "features": features,
+                     "joint_map": joint_map, "asf": asf,
                      "cache_dir": cache_dir, "jobs": jobs}
     dm, source = _read_inputs(ctx, inputs, distance_args, rep)
     labels = None
@@ -198,11 +200,13 @@ def _motions_of(inputs, names, asf) -> dict:
 
 def _motions_matrix(paths, a, rep):
     """The distance matrix of motion files, computed as ``mocapgeo distance`` does."""
+    from mocapgeo.body.roles import load_joint_map
     from mocapgeo.cli.common import Progress, n_jobs
     from mocapgeo.library import distance as dist
 
     opts = dist.options(a["metric"], a["samples"], a["channels"], a["root_weight"],
-                        a["heading_weight"], a["route_weight"], a["features"])
+                        a["heading_weight"], a["route_weight"], a["features"],
+                        load_joint_map(a["joint_map"]).pairs)
     with Progress(rep, f"{a['metric']} pairs") as bar:
         return dist.distance_matrix(paths, opts, jobs=n_jobs(a["jobs"]), cache=a["cache_dir"],
                                     progress=bar, on_failure=rep.error, asf=a["asf"])

@@ -261,8 +261,12 @@ def _summary(rep, src: str, r: dict, table: bool) -> None:
     rows = [row("pose gap, max (deg)", "pose_gap_max_deg"),
             row("speed gap (deg/s)", "velocity_gap_deg_s"),
             row("seam jerk / median inside", "jerk_ratio", "{:.2f}"),
-            row("joint position gap, max (heights)", "world_gap_max"),
+            row("joint position gap, max (body heights)", "world_gap_max_heights"),
             row("joint seam step / median step", "world_step_ratio", "{:.2f}"),
+            row("joint seam acceleration / median", "world_accel_ratio", "{:.2f}"),
+            ("pose change RMS / max (body heights)", "",
+             f"{c['pose_rms_heights']:.3f} / {c['pose_max_heights']:.3f}"
+             f" ({c['worst_pose_point']})"),
             ("angle change RMS / max (deg)", "", f"{c['rms_deg']:.2f} / {c['max_deg']:.2f}"),
             ("root per cycle (x, z; turn deg)", "",
              f"{dx:.4g}, {dz:.4g}; {root['turn_deg']:.3g}")]

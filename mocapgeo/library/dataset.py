@@ -36,7 +36,7 @@ CLOSURE_TOL = 1e-8
 #: 1.2 : 1 (float noise), so a far higher ratio is a file of zeros built to fill memory
 MAX_CURVES_COMPRESSION = 20
 #: tag and layout version of the index file; bump when its arrays change meaning
-INDEX_TAG = "mocapgeo-index-3"
+INDEX_TAG = "mocapgeo-index-4"
 #: bytes read at a time when hashing a file
 HASH_CHUNK = 1 << 20
 
@@ -48,7 +48,9 @@ class CurveSet:
     names: unique display names (file stems, or relative paths when stems clash);
     paths: the files; sha256: hex digest of each file's bytes;
     keys: content key of each curve (file + skeleton digests + curve options), used by caches;
-    curves: (N, M+1, n) float64 radians, read-only; options: the CurveOptions used.
+    curves: (N, M+1, n) float64 radians, read-only; options: the CurveOptions used;
+    layouts: each curve's :func:`layout_key` ('' for the rig-free 'bones' features, which
+    compare across skeletons; empty tuple: all '').
     """
 
     names: tuple[str, ...]
@@ -57,13 +59,16 @@ class CurveSet:
     keys: tuple[str, ...]
     curves: np.ndarray
     options: CurveOptions
+    layouts: tuple[str, ...] = ()
 
     def __post_init__(self):
         c = np.array(self.curves, dtype=np.float64, copy=True)
         n = len(self.names)
         if c.ndim != 3 or c.shape[0] != n:
             raise ValueError(f"curves must be ({n}, M+1, n), got {c.shape}")
-        for f in ("names", "paths", "sha256", "keys"):
+        if not self.layouts:
+            object.__setattr__(self, "layouts", ("",) * n)
+        for f in ("names", "paths", "sha256", "keys", "layouts"):
             if len(getattr(self, f)) != n:
                 raise ValueError(f"{f} must hold {n} entries")
             object.__setattr__(self, f, tuple(str(x) for x in getattr(self, f)))
@@ -78,15 +83,21 @@ class CurveSet:
         idx = [int(i) for i in idx]
         return CurveSet(tuple(self.names[i] for i in idx), tuple(self.paths[i] for i in idx),
                         tuple(self.sha256[i] for i in idx), tuple(self.keys[i] for i in idx),
-                        self.curves[idx] if idx else self.curves[:0], self.options)
+                        self.curves[idx] if idx else self.curves[:0], self.options,
+                        tuple(self.layouts[i] for i in idx))
 
     @staticmethod
     def concat(sets: Sequence[CurveSet]) -> CurveSet:
-        """One set of the entries of ``sets`` in order (same options and dimension)."""
+        """One set of the entries of ``sets`` in order (same options and dimension).
+
+        MixedLayouts if their skeleton-specific curves come from different skeleton layouts."""
         sets = [s for s in sets if len(s)]
         if not sets:
             raise ValueError("no curves")
         first = sets[0]
+        kinds = {k for s in sets for k in s.layouts}
+        if len(kinds) > 1:
+            raise MixedLayouts(f"{first.paths[0]} and the other inputs have different skeletons")
         for s in sets[1:]:
             if s.options != first.options or s.curves.shape[1:] != first.curves.shape[1:]:
                 raise MocapError(f"{s.paths[0]}: its curves ({s.curves.shape[2]} channels,"
@@ -94,7 +105,32 @@ class CurveSet:
                                  f" ({first.curves.shape[2]} channels, {first.options})")
         return CurveSet(sum((s.names for s in sets), ()), sum((s.paths for s in sets), ()),
                         sum((s.sha256 for s in sets), ()), sum((s.keys for s in sets), ()),
-                        np.concatenate([s.curves for s in sets]), first.options)
+                        np.concatenate([s.curves for s in sets]), first.options,
+                        sum((s.layouts for s in sets), ()))
+
+
+class MixedLayouts(MocapError):
+    """Skeleton-specific curves (Euler channels, rotation vectors) of different skeletons met."""
+
+
+#: the features that compare motions of different skeletons
+RIG_FREE = "bones"
+
+
+def layout_key(skeleton) -> str:
+    """Hex digest of a skeleton's layout (joint names, parents, Euler orders, channels): two
+    skeletons have the same key iff :meth:`Skeleton.same_layout` holds."""
+    text = repr((skeleton.names, [j.parent for j in skeleton.joints],
+                 [j.euler for j in skeleton.joints],
+                 [(c.joint, c.kind, c.axis) for c in skeleton.channels]))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def rig_free(options: CurveOptions) -> CurveOptions:
+    """``options`` with the rig-free features, as a set mixing skeletons is compared."""
+    from dataclasses import replace
+
+    return replace(options, features=RIG_FREE)
 
 
 # -- hashing -----------------------------------------------------------------------------------
@@ -141,7 +177,7 @@ def content_key(file_sha: str, skeleton_sha: str, options: CurveOptions) -> str:
 
     text = (f"{file_sha}|{skeleton_sha}|{options.samples}|{options.channels}|"
             f"{options.root_weight!r}|{options.heading_weight!r}|{options.route_weight!r}|"
-            f"{options.features}|{__version__}")
+            f"{options.features}|{options.joint_map!r}|{__version__}")
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -174,14 +210,27 @@ def load_set(paths: Sequence[str], options: CurveOptions, asf: str | None = None
 
     on_error: called with each file's MocapError, which is then left out; without it the first
     error is raised.  reuse: a CurveSet (an index) whose entries are taken as they are when
-    their content key matches (no parsing).  All motions must share one channel layout.
+    their content key matches (no parsing).  Motions of different skeleton layouts are
+    compared on their bodies: if they meet, the whole set is made with the rig-free features
+    (:func:`rig_free`, 'bones'), whatever ``options.features`` says.
     """
+    errors: list[MocapError] = []
+    try:
+        cs = _load_set(paths, options, asf, None if on_error is None else errors.append, reuse)
+    except MixedLayouts:
+        return load_set(paths, rig_free(options), asf, on_error, reuse)
+    for e in errors:
+        on_error(e)
+    return cs
+
+
+def _load_set(paths, options, asf, on_error, reuse) -> CurveSet:
+    """:func:`load_set` without the switch: MixedLayouts when layouts differ (not 'bones')."""
     from mocapgeo.io import load, load_skeleton
 
     known = {} if reuse is None else {k: i for i, k in enumerate(reuse.keys)}
     skeletons: dict[str, tuple[str, object]] = {}
-    kept, curves, shas, keys = [], [], [], []
-    layout = None
+    kept, curves, shas, keys, layouts = [], [], [], [], []
     for p in paths:
         try:
             if not os.path.basename(p).isprintable():
@@ -193,18 +242,18 @@ def load_set(paths: Sequence[str], options: CurveOptions, asf: str | None = None
             skel_sha, skel = skeletons[skel_path] if skel_path else ("", None)
             key = content_key(sha, skel_sha, options)
             if key in known:
-                curve = reuse.curves[known[key]]
+                curve, layout = reuse.curves[known[key]], reuse.layouts[known[key]]
             else:
                 motion = load(p, asf=skel)
                 curve = motion_curve(motion, options)
-                if layout is None:
-                    layout = (p, motion.skeleton)
-                elif not motion.skeleton.same_layout(layout[1]):
-                    raise MocapError(f"its skeleton differs from {layout[0]}'s (joints or"
-                                     " channels); distances need one skeleton layout", p)
+                layout = "" if options.features == RIG_FREE else layout_key(motion.skeleton)
+            if layouts and layout != layouts[0]:
+                raise MixedLayouts(f"its skeleton differs from {kept[0]}'s", p)
             if curves and curve.shape != curves[0].shape:
                 raise MocapError(f"has {curve.shape[1]} angle channels, {kept[0]} has"
                                  f" {curves[0].shape[1]}; distances need one skeleton layout", p)
+        except MixedLayouts:
+            raise
         except MocapError as e:
             if on_error is None:
                 raise
@@ -214,10 +263,11 @@ def load_set(paths: Sequence[str], options: CurveOptions, asf: str | None = None
         curves.append(curve)
         shas.append(sha)
         keys.append(key)
+        layouts.append(layout)
     if not kept:
         raise MocapError("no motion could be read")
     return CurveSet(tuple(_display_names(kept)), tuple(kept), tuple(shas), tuple(keys),
-                    np.stack(curves), options)
+                    np.stack(curves), options, tuple(layouts))
 
 
 def motion_set(motions: Sequence, options: CurveOptions) -> CurveSet:
@@ -351,6 +401,8 @@ def save_index(cs: CurveSet, path: str, shape_norms: np.ndarray | None = None) -
         root_weight=np.array(cs.options.root_weight),
         heading_weight=np.array(cs.options.heading_weight),
         route_weight=np.array(cs.options.route_weight), features=np.array(cs.options.features),
+        joint_map=np.array(cs.options.joint_map, dtype=str).reshape(-1, 2),
+        layouts=np.array(cs.layouts, dtype=str),
         **({} if shape_norms is None else {"shape_norms": np.asarray(shape_norms, np.float64)}))
     write_bytes(path, buf.getvalue())
 
@@ -373,7 +425,9 @@ def load_index(path: str) -> CurveSet:
                                      " with 'mocapgeo index')", path)
                 options = CurveOptions(int(z["samples"]), str(z["channels"]),
                                        float(z["root_weight"]), float(z["heading_weight"]),
-                                       float(z["route_weight"]), str(z["features"]))
+                                       float(z["route_weight"]), str(z["features"]),
+                                       tuple(tuple(p) for p in z["joint_map"].tolist())
+                                       if "joint_map" in z.files else ())
                 names, curves = tuple(z["names"].tolist()), z["curves"]
                 if not all(isinstance(n, str) and n.isprintable() and n for n in names):
                     raise MocapError("its motion names must be non-empty, without control"
@@ -385,7 +439,7 @@ def load_index(path: str) -> CurveSet:
                                      f" --samples {options.samples}; rebuild it", path)
                 return CurveSet(names, tuple(z["paths"].tolist()),
                                 tuple(z["sha256"].tolist()), tuple(z["keys"].tolist()),
-                                curves, options)
+                                curves, options, tuple(z["layouts"].tolist()))
     except MocapError:
         raise
     except ValueError as e:

@@ -30,13 +30,13 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from mocapgeo.body.model import Motion
 from mocapgeo.errors import MocapError
-from mocapgeo.library.dataset import CurveSet
+from mocapgeo.library.dataset import CurveSet, MixedLayouts, rig_free
 from mocapgeo.library.motion_curves import (
     DEFAULT_CHANNELS,
     DEFAULT_FEATURES,
@@ -92,14 +92,16 @@ METRIC_DEFAULTS = {
 def options(metric: str = DEFAULT_METRIC, samples: int = DEFAULT_SAMPLES,
             channels: str | None = None, root_weight: float = 1.0,
             heading_weight: float | None = None,
-            route_weight: float | None = None, features: str | None = None) -> DistanceOptions:
+            route_weight: float | None = None, features: str | None = None,
+            joint_map: tuple[tuple[str, str], ...] = ()) -> DistanceOptions:
     """DistanceOptions(metric, CurveOptions(samples, channels, root_weight, heading_weight,
-    route_weight, features)); None takes the metric's ``METRIC_DEFAULTS``."""
+    route_weight, features, joint_map)); None takes the metric's ``METRIC_DEFAULTS``."""
     given = {"channels": channels, "heading_weight": heading_weight,
              "route_weight": route_weight, "features": features}
     defaults = METRIC_DEFAULTS.get(metric, METRIC_DEFAULTS[DEFAULT_METRIC])  # unknown: refused
     chosen = {k: defaults[k] if v is None else v for k, v in given.items()}
-    return DistanceOptions(metric, CurveOptions(samples, root_weight=root_weight, **chosen))
+    return DistanceOptions(metric, CurveOptions(samples, root_weight=root_weight,
+                                                joint_map=joint_map, **chosen))
 
 
 class _Failures(list):
@@ -141,8 +143,9 @@ def distance_matrix(inputs, opts: DistanceOptions | None = None, jobs: int = 1, 
     from mocapgeo.io.matrix import DistanceMatrix
 
     opts = opts or DistanceOptions()
-    cs, prepared = prepared_set(gather(inputs, opts.curve, asf=asf, on_error=on_error),
-                                opts.metric, on_error)
+    cs = gather(inputs, opts.curve, asf=asf, on_error=on_error)
+    opts = replace(opts, curve=cs.options)
+    cs, prepared = prepared_set(cs, opts.metric, on_error)
     n = len(cs)
     cache = _open_cache(cache, opts)
     iu, ju = np.triu_indices(n, 1)
@@ -183,6 +186,11 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
         probe_set = load_set([str(probe)], opts.curve, asf=asf)
     p, _ = prepared_set(probe_set, opts.metric, None)
     db = gather(inputs, opts.curve, asf=asf, on_error=on_error)
+    if p.options != db.options or p.layouts[0] not in db.layouts:
+        curve = rig_free(opts.curve)
+        opts = replace(opts, curve=curve)
+        p = load_set([probe], curve, asf=asf)
+        db = gather(db.paths, curve, asf=asf, on_error=on_error)
     keep = [i for i, key in enumerate(db.keys) if key != p.keys[0]]
     if not keep:
         raise MocapError("the database holds nothing but the probe itself")
@@ -229,7 +237,9 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
     """A CurveSet of motion paths, .npz indexes and Motions in memory (or a CurveSet, checked),
     sorted by name.
 
-    An index must have been built with the same curve options (else MocapError).  A Motion
+    An index must have been built with the same curve options (else MocapError), or with the
+    rig-free ones that a set mixing skeletons gets (:func:`dataset.load_set`).  Inputs of
+    different skeletons are compared with those: the set's options then say 'bones'.  A Motion
     is named after its ``source`` (:func:`mocapgeo.library.dataset.motion_set`).
     """
     from mocapgeo.library.dataset import is_index, load_index, load_set, motion_set
@@ -250,6 +260,8 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
         for p in paths:
             if is_index(p):
                 ix = load_index(p)
+                if ix.options == rig_free(curve_opts) != curve_opts:
+                    return gather(inputs, ix.options, asf=asf, on_error=on_error)
                 if ix.options != curve_opts:
                     o = ix.options
                     raise MocapError(f"the index was built with other curve options (samples"
@@ -264,9 +276,16 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
         if motions:
             sets.append(motion_set(motions, curve_opts))
     for s in sets:
-        if s.options != curve_opts:
+        if s.options not in (curve_opts, rig_free(curve_opts)):
             raise MocapError(f"curves made with {s.options}, asked for {curve_opts}")
-    cs = CurveSet.concat(sets) if len(sets) > 1 else sets[0]
+    if len({s.options for s in sets}) > 1 and not isinstance(inputs, CurveSet):
+        return gather(inputs, rig_free(curve_opts), asf=asf, on_error=on_error)
+    try:
+        cs = CurveSet.concat(sets) if len(sets) > 1 else sets[0]
+    except MixedLayouts:
+        if isinstance(inputs, CurveSet) or curve_opts == rig_free(curve_opts):
+            raise
+        return gather(inputs, rig_free(curve_opts), asf=asf, on_error=on_error)
     if len(set(cs.names)) != len(cs.names):
         dup = sorted({x for x in cs.names if cs.names.count(x) > 1})
         raise MocapError(f"two inputs share the name {dup[0]!r} (give each motion once)")

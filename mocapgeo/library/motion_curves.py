@@ -40,16 +40,20 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from mocapgeo.body.directions import bone_directions
 from mocapgeo.body.features import joint_rotation_vectors
 from mocapgeo.body.kinematics import UP, local_rotations, local_translations, skeleton_height
+from mocapgeo.body.roles import JointMap, find_roles
+from mocapgeo.body.rotations import continuous_euler
 from mocapgeo.errors import MocapError
 from mocapgeo.manifold.curves import evaluate, resample, sample_times
 
 #: channel selections: joint rotations only, or with the root's rotation
 CHANNELS = ("joints", "rotations")
-#: what a joint contributes: its Euler channels as the file has them, or the rotation vector of
-#: its local rotation C E C^-1 (convention-free: mocapgeo.body.features)
-FEATURES = ("euler", "rotvec")
+#: what a joint contributes: its Euler channels as the file has them, the rotation vector of
+#: its local rotation C E C^-1 (convention-free: mocapgeo.body.features), or, for the whole
+#: body, its bones' world directions in its heading frame (rig-free: mocapgeo.body.directions)
+FEATURES = ("euler", "rotvec", "bones")
 #: default joint features of the SRV metrics and the index: rotvec scores as euler does on
 #: subject 16 and is exactly the same for any ASF calibration (axis) or Euler order, as another
 #: subject's files have (studies/cross_subject/); l2 keeps the paper's Euler angles
@@ -60,7 +64,6 @@ DEFAULT_SAMPLES = 100
 MIN_SAMPLES = 8
 #: fewest frames a motion must have to make a curve
 MIN_FRAMES = 2
-#: default channel selection: joint rotations; the root's Euler channels are convention-specific,
 #: its heading column (below) carries the turn instead (studies/subject16_heading/)
 DEFAULT_CHANNELS = "joints"
 #: default weight of the heading column (radians of joint angle per radian of heading); 0 = off.
@@ -72,7 +75,6 @@ ROUTE_DIMS = 2
 #: Chosen on subject 16 on the walks and checked on the runs, and the other way round: the
 #: middle of 0.2..0.3, where every linkage stays exact (studies/subject16_route/)
 DEFAULT_ROUTE_WEIGHT = 0.25
-
 @dataclass(frozen=True)
 class CurveOptions:
     """What a curve is made of.
@@ -85,7 +87,11 @@ class CurveOptions:
     no heading column; route_weight: factor on the route term (:func:`route`, compared apart
     from the other columns), 0 = no route columns; features: 'euler' (the joints' Euler
     channels) or 'rotvec' (each joint's local rotation as a rotation vector, 3 columns a joint,
-    the same whatever the file's axes and Euler orders).
+    the same whatever the file's axes and Euler orders) or 'bones' (the world directions of
+    the body's segments found by role, in the body's heading frame: the same whatever the rig,
+    its rest pose and joint names; the heading column and the route are then the body's, from
+    the hips and shoulders and the pelvis); joint_map: (joint name, role) pairs naming joints
+    that the role finder does not know (``--joint-map``, used by 'bones').
     """
 
     samples: int = DEFAULT_SAMPLES
@@ -94,6 +100,7 @@ class CurveOptions:
     heading_weight: float = DEFAULT_HEADING_WEIGHT
     route_weight: float = DEFAULT_ROUTE_WEIGHT
     features: str = DEFAULT_FEATURES
+    joint_map: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self):
         if int(self.samples) < MIN_SAMPLES:
@@ -117,10 +124,19 @@ class CurveOptions:
         object.__setattr__(self, "root_weight", w)
         object.__setattr__(self, "heading_weight", hw + 0.0)
         object.__setattr__(self, "route_weight", rw + 0.0)
+        object.__setattr__(self, "joint_map", tuple((str(j), str(r)) for j, r in self.joint_map))
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """The options as plain data (JSON); ``joint_map`` only when one is given."""
+        d = asdict(self)
+        if self.joint_map:
+            d["joint_map"] = [list(p) for p in self.joint_map]
+        else:
+            del d["joint_map"]
+        return d
 
+
+# -- curves ------------------------------------------------------------------------------------
 
 def channel_columns(skeleton, channels: str) -> np.ndarray:
     """Frame columns (int) of the angle channels a curve is made of."""
@@ -151,30 +167,37 @@ def route(motion) -> np.ndarray:
     tall and a short actor walking the same route alike).  A straight walk runs along the
     first column; a 90-degree turn ends along the second.
     """
+    # the root has no parent: its local translation is its world position
+    return ground_path(motion, local_translations(motion, 0), heading(motion)[0])
+
+
+def ground_path(motion, position: np.ndarray, heading0: float) -> np.ndarray:
+    """(F, ROUTE_DIMS) a point's path (F, 3) on the ground from its first frame, turned by
+    minus ``heading0`` radians, in the motion's skeleton heights (:func:`route`)."""
     height = skeleton_height(motion.skeleton)
     if not (np.isfinite(height) and height > 0):
         raise MocapError("the skeleton has no height to measure its route by",
                          motion.source or None)
-    p = local_translations(motion, 0)          # the root has no parent: its world position
-    u = UP
-    a, b = (u + 1) % 3, (u + 2) % 3          # forward at heading 0, and the way it turns to
-    da, db = p[:, a] - p[0, a], p[:, b] - p[0, b]
-    h0 = heading(motion)[0]
-    c, s = np.cos(h0), np.sin(h0)
+    a, b = (UP + 1) % 3, (UP + 2) % 3        # forward at heading 0, and the way it turns to
+    da, db = position[:, a] - position[0, a], position[:, b] - position[0, b]
+    c, s = np.cos(heading0), np.sin(heading0)
     return np.column_stack([c * da + s * db, c * db - s * da]) / height
 
 
 def motion_curve(motion, options: CurveOptions) -> np.ndarray:
     """(M+1, n) radians: the motion's selected angle channels, unwrapped, time-rescaled (with
-    ``features`` 'rotvec' the joints' rotation vectors replace their Euler channels); with
+    ``features`` 'rotvec' the joints' rotation vectors replace their Euler channels; with
+    'bones' the body's bone directions replace every angle channel); with
     ``heading_weight`` > 0 the weighted :func:`heading` is the next column; with
     ``route_weight`` > 0 the (unweighted) :func:`route` fills the last ``ROUTE_DIMS``."""
+    if motion.n_frames < MIN_FRAMES:
+        raise MocapError(f"has {motion.n_frames} frame(s); a curve needs at least {MIN_FRAMES}",
+                         motion.source or None)
+    if options.features == "bones":
+        return resample(_body_columns(motion, options), options.samples)
     cols = channel_columns(motion.skeleton, options.channels)
     if len(cols) == 0:
         raise MocapError(f"no angle channels to compare (channels={options.channels!r})",
-                         motion.source or None)
-    if motion.n_frames < MIN_FRAMES:
-        raise MocapError(f"has {motion.n_frames} frame(s); a curve needs at least {MIN_FRAMES}",
                          motion.source or None)
     if options.features == "rotvec":
         angles = joint_rotation_vectors(motion)
@@ -182,7 +205,7 @@ def motion_curve(motion, options: CurveOptions) -> np.ndarray:
             root = motion.angles(motion.skeleton.columns("root_rotation"))
             angles = np.column_stack([options.root_weight * root, angles])
     else:
-        angles = motion.angles(cols)
+        angles = continuous_euler(motion).angles(cols)
         if options.channels == "rotations" and options.root_weight != 1.0:
             root = np.isin(cols, motion.skeleton.columns("root_rotation"))
             angles[:, root] *= options.root_weight
@@ -191,6 +214,18 @@ def motion_curve(motion, options: CurveOptions) -> np.ndarray:
     if options.route_weight > 0:
         angles = np.column_stack([angles, route(motion)])
     return resample(angles, options.samples)
+
+
+def _body_columns(motion, options: CurveOptions) -> np.ndarray:
+    """(F, n) the 'bones' columns: bone directions, weighted body heading, body route."""
+    roles = find_roles(motion.skeleton, JointMap(options.joint_map))
+    body = bone_directions(motion, roles)
+    cols = [body.directions]
+    if options.heading_weight > 0:
+        cols.append(options.heading_weight * body.heading[:, None])
+    if options.route_weight > 0:
+        cols.append(ground_path(motion, body.pelvis, body.heading[0]))
+    return np.column_stack(cols)
 
 
 def curve_columns(skeleton, translation_scale: float | None = None) -> np.ndarray:

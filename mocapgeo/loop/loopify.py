@@ -36,6 +36,7 @@ from mocapgeo.loop import rootmotion, seam
 from mocapgeo.loop.window import Window, WindowOptions, find_window, pose_features
 from mocapgeo.manifold import closed as closed_curves
 from mocapgeo.manifold.curves import srv, srv_inverse, unit_and_length
+from mocapgeo.body.rotations import RotationChart, continuous_euler
 
 #: ways to choose the start point of the inverse
 ANCHORS = ("midrange", "start")
@@ -93,8 +94,10 @@ class LoopReport:
 class LoopResult:
     """A loop and how it was made.
 
-    motion: the loop (M frames); window: the frames used; report: :class:`LoopReport`; before / after: (M + 1, k) / (M + 1, k) rotation channels in radians
-    of the original window and of the loop (its last row = the closing end, = row 0);
+    motion: the loop (M frames); window: the frames used; report: :class:`LoopReport`;
+    before / after: (M + 1, k) / (M + 1, k) rotation channels in radians of the original
+    window and of the loop (its last row = the closing end, = row 0), as Euler angles also for
+    the joints the curve holds as rotation vectors (``layout.chart``);
     columns: the rotation columns of ``before``/``after``; ramp: seam-ramp half-width (frames);
     curve_before / curve_after: the whole curves (M + 1, n); source_frames: the window's
     frames (M + 1, C) as read; split, layout: how the curve was built; displacement: (2,)
@@ -199,11 +202,12 @@ class _Layout:
     length: np.ndarray    # frame columns of length channels in the curve
     travels: bool         # two more curve columns: the periodic horizontal track
     scale: float          # length units per curve radian
+    chart: RotationChart  # joints curved by rotation vectors (near gimbal lock)
 
 
 def _curve(window: Motion, split: rootmotion.RootSplit, lay: _Layout) -> np.ndarray:
     """(M + 1, n) curve of the window (see the module docstring)."""
-    ang = window.angles(lay.rot)
+    ang = lay.chart.encode(window.angles(lay.rot))
     if len(lay.root_pos):
         ang[:, lay.root_pos] = split.angles
     parts = [ang, window.frames[:, lay.length] / lay.scale]
@@ -217,7 +221,12 @@ def _frames(template: np.ndarray, curve: np.ndarray, split: rootmotion.RootSplit
     """Frames (F, C) in file units from a curve (F, n), the other columns from ``template``."""
     out = np.array(template[:len(curve)], dtype=np.float64)
     k = len(lay.rot)
-    ang = np.array(curve[:, :k])
+    near = out[:, lay.rot]
+    if lay.chart:
+        near = np.deg2rad(near) if skeleton.angle_unit == "deg" else near
+        # the closing end (row M) lies beyond the template: near the first frame
+        near = np.vstack([near, near[:1]])[:len(curve)] if len(near) < len(curve) else near
+    ang = lay.chart.decode(np.array(curve[:, :k]), near)
     periodic = curve[:, k + len(lay.length):] * lay.scale if lay.travels else np.zeros(
         (len(curve), 2))
     h, root_ang = rootmotion.join_root(split, skeleton, periodic, ang[:, lay.root_pos],
@@ -243,6 +252,7 @@ def loopify(motion: Motion, *, start: int | None = None, end: int | None = None,
     """
     if anchor not in ANCHORS:
         raise ValueError(f"anchor must be one of {ANCHORS}, not {anchor!r}")
+    motion = continuous_euler(motion)       # the curve depends on the rotations only
     sk = motion.skeleton
     height = skeleton_height(sk) or 1.0
     features = (pose_features(motion, height, options=options.window)
@@ -254,7 +264,7 @@ def loopify(motion: Motion, *, start: int | None = None, end: int | None = None,
     rot = sk.rotation_columns()
     lay = _Layout(rot, np.nonzero(np.isin(rot, split.layout.rotation))[0],
                   _length_columns(motion, split.layout), split.layout.travels,
-                  options.length_per_radian * height)
+                  options.length_per_radian * height, RotationChart(window, rot))
     x = _curve(window, split, lay)
     try:
         qu, length = unit_and_length(srv(x, closed=False))
@@ -273,7 +283,12 @@ def loopify(motion: Motion, *, start: int | None = None, end: int | None = None,
     looped = motion.with_frames(frames)
     displacement = cycle_displacement(_frames(window.frames, full, split, lay, sk, False), split)
     k = len(rot)
-    result = LoopResult(looped, win, None, x[:, :k], full[:, :k], rot, ramp, x, full,
+    own = window.angles(rot, unwrap=False)          # the window's channels, radians
+    closing = np.vstack([own[:m], own[:1]])         # the loop's end is its frame 0
+    before, after = lay.chart.decode(x[:, :k], own), lay.chart.decode(full[:, :k], closing)
+    if len(lay.root_pos):                           # the root's columns as the curve has them
+        before[:, lay.root_pos], after[:, lay.root_pos] = x[:, lay.root_pos], full[:, lay.root_pos]
+    result = LoopResult(looped, win, None, before, after, rot, ramp, x, full,
                         window.frames, split, lay, displacement)
     return replace(result, report=build_report(motion, result, info, in_place))
 
@@ -307,8 +322,11 @@ def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool)
     displacement.
 
     Angles in degrees, velocity gaps in degrees per second, world distances in file length
-    units; 'jerk_ratio' = velocity change at the seam / median inside the loop; 'step_ratio' =
-    world step at the seam / median frame-to-frame movement (both 1 = as smooth as inside).
+    units and (``*_heights``) in skeleton heights; 'jerk_ratio' = velocity change at the seam /
+    median inside the loop; 'step_ratio' = world step at the seam / median frame-to-frame
+    movement; 'world_accel_ratio' = world acceleration at the seam / its median inside (all 1 =
+    as smooth as inside); 'change' gives the pose change of the loop against the window both
+    as angles and as joint positions (forward kinematics, in place, in skeleton heights).
     """
     sk = motion.skeleton
     win, split, lay, ramp = result.window, result.split, result.layout, result.ramp
@@ -323,6 +341,8 @@ def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool)
     wb, wa = both[:m + 1], both[m + 1:]
     w_before = seam.world_seam(wb[:m], wb[m])
     w_after = seam.world_seam(wa[:m], wa[m])
+    height = skeleton_height(sk) or 1.0
+    moved = np.linalg.norm(wa[:m] - wb[:m], axis=-1) / height      # (m, P) skeleton heights
     change = np.rad2deg(full[:m, :k] - x[:m, :k])
     rms = np.sqrt(np.mean(change ** 2, axis=0))
     mx = np.max(np.abs(change), axis=0)
@@ -338,7 +358,9 @@ def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool)
                 "median_jerk_deg": _num(np.rad2deg(a.median_jerk)),
                 "jerk_ratio": _num(a.jerk_ratio),
                 "world_gap_max": _num(w.gap.max()),
-                "world_step_ratio": _num(w.step_ratio)}
+                "world_gap_max_heights": _num(w.gap.max() / height),
+                "world_step_ratio": _num(w.step_ratio),
+                "world_accel_ratio": _num(w.accel_ratio)}
 
     parts = {
         "source": motion.source,
@@ -354,7 +376,10 @@ def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool)
                    "seam_ramp_frames": int(ramp), "in_place": bool(in_place)},
         "before": summary(a_before, w_before),
         "after": summary(a_after, w_after),
-        "change": {"rms_deg": _num(np.sqrt(np.mean(change ** 2))),
+        "change": {"pose_max_heights": _num(moved.max()),
+                   "pose_rms_heights": _num(np.sqrt(np.mean(moved ** 2))),
+                   "worst_pose_point": points[int(np.argmax(moved.max(axis=0)))],
+                   "rms_deg": _num(np.sqrt(np.mean(change ** 2))),
                    "rms_max_deg": _num(rms.max()), "max_deg": _num(mx.max()),
                    "worst_rms_channel": names[int(np.argmax(rms))],
                    "worst_max_channel": names[int(np.argmax(mx))]},

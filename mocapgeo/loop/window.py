@@ -79,6 +79,14 @@ class WindowOptions:
     max_grid: int = 1200
 
 
+#: scores and seam speeds are compared to this many decimals (they are of order 1), so that
+#: rounding noise (two files writing one pose differently) cannot break a tie between windows
+TIE_DECIMALS = 9
+#: angular accelerations (radians per frame) are kept to this many decimals before their
+#: median scales them: a take moving at constant speed has a median of rounding noise
+ACCEL_DECIMALS = 12
+
+
 @dataclass(frozen=True)
 class Window:
     """A loop window: frames ``start``..``end``-1 loop, frame ``end`` would repeat ``start``.
@@ -157,7 +165,10 @@ def pose_features(motion: Motion, height: float | None = None, *,
     rel = _yaw_rotate(rel, -facing(rots[0]))
     height = height or skeleton_height(motion.skeleton) or 1.0
     x = rel.reshape(len(rel), -1) / height
-    ang = motion.angles()
+    from mocapgeo.body.rotations import RotationChart
+
+    # joints near gimbal lock by their rotation vectors, as loopify curves them
+    ang = RotationChart(motion, motion.skeleton.rotation_columns()).encode(motion.angles())
     span = max(1, round(options.velocity_span_s / motion.frame_time))
     vel = np.zeros_like(ang)
     if len(ang) > 1:
@@ -287,8 +298,9 @@ def find_window(motion: Motion, *, cycles: int | None = None,
               else o.steady_weight * _steadiness(x, period))
     stride = int(np.ceil(f / o.max_grid))
     grid = np.arange(0, f, stride)
+    accel = np.round(feats.accel, ACCEL_DECIMALS)
     feats = Features(x, feats.speed / (np.median(feats.speed) or 1.0), feats.angles,
-                     feats.accel / (np.median(feats.accel) or 1.0))
+                     accel / (np.median(accel) or 1.0))
     best = _best_pair(feats, grid, steady, period, cycles, min_lag, o)
     if best is None:
         raise MocapError("no loop window fits (take too short for a whole cycle)",
@@ -322,6 +334,7 @@ def _best_pair(feats: Features, idx, steady, period, cycles, min_lag, options: W
     score = np.where(ok, cost + 0.5 * (steady[idx][:, None] + steady[idx][None, :]), np.inf)
     if not np.isfinite(score).any():
         score = np.where(ok, cost, np.inf)
+    score = np.round(score, TIE_DECIMALS)
     rows, cols = np.nonzero(score <= (1.0 + options.score_slack) * score.min())
     i, j = idx[rows], idx[cols]
     diff = np.abs(feats.angles[j] - feats.angles[i])
@@ -332,5 +345,6 @@ def _best_pair(feats: Features, idx, steady, period, cycles, min_lag, options: W
     seam_speed = 0.5 * (feats.speed[i] + feats.speed[j]
                         + options.accel_weight * (feats.accel[i] + feats.accel[j]))
     ok = gap <= 1.0
+    seam_speed, gap = np.round(seam_speed, TIE_DECIMALS), np.round(gap, TIE_DECIMALS)
     pick = int(np.argmin(np.where(ok, seam_speed, np.inf))) if ok.any() else int(np.argmin(gap))
     return int(i[pick]), int(j[pick])
