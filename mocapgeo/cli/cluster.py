@@ -124,7 +124,11 @@ def _format_of(path: str) -> str:
 
 
 def _is_matrix(path: str) -> bool:
-    return path == "-" or os.path.splitext(path)[1].lower() in MATRIX_EXTENSIONS
+    """A distance-matrix file (an .npz is one when it says so; else it is a motion index)."""
+    from mocapgeo.io.matrix import is_npz_matrix
+
+    return path == "-" or os.path.splitext(path)[1].lower() in MATRIX_EXTENSIONS or \
+        is_npz_matrix(path)
 
 
 def _read_inputs(ctx, inputs, distance_args, rep):

@@ -80,8 +80,11 @@ def _scheduler_address(ctx, param, value):
 @distance_options
 @click.option("-o", "--output", default="-", show_default=True,
               help="Output file (.csv or .json); '-' = stdout.")
-@click.option("--format", "fmt", type=click.Choice(["csv", "json"]),
-              help="Output format (default: from the extension; stdout: csv).")
+@click.option("--format", "fmt", type=click.Choice(["csv", "json", "npz"]),
+              help="Output format (default: from the extension; stdout: csv). npz: the upper "
+              "triangle as binary numbers, for large libraries (docs/scale.md).")
+@click.option("--float32", "float32", is_flag=True,
+              help="npz: store the distances as float32 (half the size, 7 digits).")
 @click.option("--query", type=click.Path(dir_okay=False),
               help="Probe motion: list its K nearest motions instead of the matrix.")
 @click.option("-k", "k", type=click.IntRange(min=1), default=5, show_default=True,
@@ -92,8 +95,8 @@ def _scheduler_address(ctx, param, value):
 @keep_going_option
 @verbosity_options
 def distance(inputs, metric, samples, channels, root_weight, heading_weight, route_weight,
-             features, asf, cache_dir, jobs, output, fmt, query, k, scheduler, keep_going, quiet,
-             verbose):
+             features, asf, cache_dir, jobs, output, fmt, float32, query, k, scheduler, keep_going,
+             quiet, verbose):
     """Distance matrix of motions (files, folders, globs, .npz indexes), sorted by name.
 
     Each unordered pair is computed once; the matrix is symmetric with a zero diagonal and
@@ -115,6 +118,11 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
     opts = dist.options(metric, samples, channels, root_weight, heading_weight, route_weight,
                         features)
     out_fmt = matrix_io.matrix_format(output, fmt)
+    if out_fmt not in matrix_io.TEXT_FORMATS and (query or output == "-"):
+        raise click.UsageError("npz holds a whole matrix and is written to a file: use "
+                               "-o NAME.npz without --query")
+    if float32 and out_fmt != "npz":
+        raise click.UsageError("--float32 is an option of the npz format")
     on_error = rep.error if keep_going else None
     workers = n_jobs(jobs)
     t0 = time.perf_counter()
@@ -130,10 +138,13 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
             dm = dist.distance_matrix(paths, opts, jobs=workers, cache=cache_dir, progress=bar,
                                       on_failure=rep.error, asf=asf, on_error=on_error,
                                       scheduler=scheduler)
-            text = matrix_io.dumps_matrix(dm, out_fmt)
+            text = None
     from mocapgeo.io.atomic import write_text
 
-    write_text(output, text)
+    if text is None:
+        matrix_io.write_matrix(dm, output, out_fmt, "float32" if float32 else "float64")
+    else:
+        write_text(output, text)
     what = f"{len(names)} neighbours of {probe}" if query else \
         f"{len(dm.names)} x {len(dm.names)} {metric} matrix"
     where = f"{workers} worker(s)" if scheduler in (None, "local") else f"Dask at {scheduler}"

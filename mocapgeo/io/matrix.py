@@ -10,6 +10,16 @@ JSON: ``{"format": "mocapgeo-distance-matrix", "names": [...], "matrix": [[...]]
     write_matrix(dm, path, fmt=None)    atomic; format from the extension; '-' = stdout
     read_matrix(path_or_text) -> DistanceMatrix   a path, '-' (stdin) or the text itself
 
+NPZ (for large libraries): a zip of .npy arrays, read with allow_pickle=False: ``format``
+(the tag), ``names`` (N,), ``condensed`` (N (N-1) / 2,) the upper triangle row by row
+(scipy's ``squareform`` order) as float64 or float32, ``metric``, ``options`` (JSON text),
+``version``, ``sha256`` (N,).  Fixed zip timestamps, so the same matrix gives the same bytes.
+It holds 4 (float32) or 8 bytes a pair: 200 MB for 10,000 motions in float32, where a CSV is
+about 2 GB of text.
+
+    dumps_binary(dm, dtype) -> bytes    the NPZ file
+    is_npz_matrix(path) -> bool         an .npz that is a matrix (not a motion index)
+
 Neighbour lists (``distance --query``) use the same two formats: CSV ``name,distance`` rows,
 JSON ``{"probe", "neighbours": [{"name", "distance"}], ...}``, see :func:`dumps_neighbours`.
 
@@ -30,7 +40,17 @@ import numpy as np
 from mocapgeo.errors import MocapError
 from mocapgeo.io.numbers import fmt
 
-MATRIX_FORMATS = ("csv", "json")
+MATRIX_FORMATS = ("csv", "json", "npz")
+#: formats written as text (the others are binary files and cannot go to stdout)
+TEXT_FORMATS = ("csv", "json")
+#: value types of the NPZ format's condensed distances
+NPZ_DTYPES = ("float64", "float32")
+#: the ``format`` array of an NPZ matrix file
+NPZ_TAG = "mocapgeo-distance-matrix-npz"
+#: the first bytes of a zip file (an NPZ matrix)
+ZIP_MAGIC = b"PK\x03\x04"
+#: the NPZ members' zip timestamp (fixed: same matrix, same bytes)
+ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 #: the ``format`` tag of a JSON matrix file
 JSON_TAG = "mocapgeo-distance-matrix"
 #: the ``format`` tag of a JSON neighbour list
@@ -84,24 +104,51 @@ class DistanceMatrix:
 # -- writing -----------------------------------------------------------------------------------
 
 def matrix_format(path: str, fmt_name: str | None = None) -> str:
-    """'csv' or 'json': ``fmt_name`` if given, else from ``path``'s extension ('-' -> csv)."""
+    """'csv', 'json' or 'npz': ``fmt_name`` if given, else from ``path``'s extension ('-' ->
+    csv)."""
     if fmt_name:
         f = fmt_name.lower().lstrip(".")
         if f not in MATRIX_FORMATS:
-            raise MocapError(f"unknown matrix format {fmt_name!r} (known: csv, json)")
+            raise MocapError(f"unknown matrix format {fmt_name!r} (known: csv, json, npz)")
         return f
     if str(path) == "-":
         return "csv"
     ext = os.path.splitext(str(path))[1].lower().lstrip(".")
     if ext not in MATRIX_FORMATS:
         raise MocapError("cannot tell the format from the extension"
-                         f" {('.' + ext) if ext else '(none)'} (use .csv or .json, or --format)",
+                         f" {('.' + ext) if ext else '(none)'} (use .csv, .json or .npz, or"
+                         " --format)",
                          path)
     return ext
 
 
+def dumps_binary(dm: DistanceMatrix, dtype: str = "float64") -> bytes:
+    """The NPZ file of ``dm`` (module docstring), condensed distances as ``dtype``."""
+    import zipfile
+
+    if dtype not in NPZ_DTYPES:
+        raise MocapError(f"unknown value type {dtype!r} (known: {', '.join(NPZ_DTYPES)})")
+    values = dm.condensed().astype(dtype)
+    if not np.all(np.isfinite(values)):
+        raise ValueError("cannot write NaN or inf")
+    arrays = {"format": np.array(NPZ_TAG), "names": np.array(dm.names, dtype=str),
+              "condensed": values, "metric": np.array(dm.metric),
+              "options": np.array(json.dumps(dm.options, sort_keys=True, allow_nan=False)),
+              "version": np.array(dm.version), "sha256": np.array(dm.sha256, dtype=str)}
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        for name, array in arrays.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=ZIP_TIME)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            with zf.open(info, "w", force_zip64=True) as fh:
+                np.lib.format.write_array(fh, array, allow_pickle=False)
+    return buf.getvalue()
+
+
 def dumps_matrix(dm: DistanceMatrix, fmt_name: str) -> str:
     """The text of ``dm`` as 'csv' or 'json' (same matrix -> same bytes)."""
+    if matrix_format("", fmt_name) == "npz":
+        raise MocapError("npz is a binary format: write it to a file (-o NAME.npz)")
     if matrix_format("", fmt_name) == "csv":
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
@@ -121,16 +168,26 @@ def dumps_matrix(dm: DistanceMatrix, fmt_name: str) -> str:
     return _dumps_rows(doc, "matrix")
 
 
-def write_matrix(dm: DistanceMatrix, path: str, fmt_name: str | None = None) -> None:
-    """Write ``dm`` atomically to ``path`` ('-' = stdout), format from the extension."""
-    from mocapgeo.io.atomic import write_text
+def write_matrix(dm: DistanceMatrix, path: str, fmt_name: str | None = None,
+                 dtype: str = "float64") -> None:
+    """Write ``dm`` atomically to ``path`` ('-' = stdout), format from the extension; dtype:
+    the NPZ format's value type."""
+    from mocapgeo.io.atomic import write_bytes, write_text
 
-    write_text(path, dumps_matrix(dm, matrix_format(path, fmt_name)))
+    fmt_name = matrix_format(path, fmt_name)
+    if fmt_name == "npz":
+        if str(path) == "-":
+            raise MocapError("npz is a binary format: write it to a file (-o NAME.npz)")
+        write_bytes(path, dumps_binary(dm, dtype))
+        return
+    write_text(path, dumps_matrix(dm, fmt_name))
 
 
 def dumps_neighbours(probe: str, names, distances, fmt_name: str, metric: str = "",
                      options: dict | None = None, version: str = "") -> str:
     """The K nearest neighbours of ``probe`` (already sorted) as 'csv' or 'json'."""
+    if matrix_format("", fmt_name) not in TEXT_FORMATS:
+        raise MocapError("a neighbour list is written as csv or json")
     if matrix_format("", fmt_name) == "csv":
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
@@ -173,17 +230,23 @@ def _json_number(x: float) -> float:
 # -- reading -----------------------------------------------------------------------------------
 
 def read_matrix(source: str) -> DistanceMatrix:
-    """Read a CSV or JSON matrix from a path, from stdin (``'-'``), or from the text itself.
+    """Read a CSV, JSON or NPZ matrix from a path, from stdin (``'-'``), or from the text
+    itself.
 
     ``source`` is taken as text when it holds a newline or starts with '{'. The format is
     sniffed from the content. Checks: square, names unique, finite, symmetric, zero diagonal.
-    A CSV file is read row by row, so memory stays within a few times the matrix itself.
+    A CSV file is read row by row, so memory stays within a few times the matrix itself; an
+    NPZ's (N, N) float64 matrix takes 8 N^2 bytes (800 MB for 10,000 motions).
     """
     from mocapgeo.io import open_input, read_bytes
 
     source = str(source)
     if "\n" in source or source.lstrip().startswith("{"):
         text, where = source, "<text>"
+    elif source != "-" and _starts_with_zip(source):
+        dm = _parse_npz(read_bytes(source), source)
+        _check(dm, source)
+        return dm
     elif source != "-" and not _starts_with_brace(source):
         with open_input(source) as fh:
             dm = _parse_csv(_csv_lines(fh, source), source, _file_size(fh))
@@ -192,7 +255,12 @@ def read_matrix(source: str) -> DistanceMatrix:
     else:
         where = "<stdin>" if source == "-" else source
         try:
-            text = read_bytes(source).decode("utf-8-sig")   # the same bytes whatever the locale
+            raw = read_bytes(source)
+            if raw.startswith(ZIP_MAGIC):
+                dm = _parse_npz(raw, where)
+                _check(dm, where)
+                return dm
+            text = raw.decode("utf-8-sig")   # the same bytes whatever the locale
         except UnicodeDecodeError:
             raise MocapError("not a text file (expected a CSV or JSON distance matrix)",
                              where) from None
@@ -208,6 +276,14 @@ def read_matrix(source: str) -> DistanceMatrix:
 
 #: bytes read at a time while looking at the start of a matrix file
 SNIFF_CHUNK = 1 << 16
+
+
+def _starts_with_zip(path: str) -> bool:
+    """Whether the file starts with a zip file's signature (an NPZ matrix)."""
+    from mocapgeo.io import open_input
+
+    with open_input(path) as fh:
+        return fh.read(len(ZIP_MAGIC)) == ZIP_MAGIC
 
 
 def _starts_with_brace(path: str) -> bool:
@@ -310,6 +386,57 @@ def _json_int(token: str) -> int | float:
     from mocapgeo.io.numbers import MAX_COUNT_DIGITS
 
     return int(token) if len(token) <= MAX_COUNT_DIGITS else float(token)
+
+
+def is_npz_matrix(path: str) -> bool:
+    """Whether ``path`` is an .npz distance matrix (not, e.g., a motion index)."""
+    import zipfile
+
+    if not str(path).lower().endswith(".npz"):
+        return False
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return "format" in z.files and str(z["format"]) == NPZ_TAG
+    except (ValueError, OSError, KeyError, EOFError, zipfile.BadZipFile):
+        return False
+
+
+def _parse_npz(raw: bytes, where: str) -> DistanceMatrix:
+    """The matrix of an NPZ file's bytes (module docstring); never unpickles."""
+    import zipfile
+
+    try:
+        with np.load(io.BytesIO(raw), allow_pickle=False) as z:
+            if "format" not in z.files or str(z["format"]) != NPZ_TAG:
+                raise MocapError(f"not a distance matrix (an npz needs format {NPZ_TAG!r})",
+                                 where)
+            names = z["names"].tolist()
+            values = z["condensed"]
+            extra = {k: str(z[k]) for k in ("metric", "options", "version") if k in z.files}
+            sha = z["sha256"].tolist() if "sha256" in z.files else ()
+    except MocapError:
+        raise
+    except (ValueError, OSError, KeyError, EOFError, zipfile.BadZipFile) as e:
+        raise MocapError(f"cannot read the npz matrix: {e}", where) from None
+    n = len(names)
+    if values.dtype.kind != "f" or values.shape != (n * (n - 1) // 2,):
+        raise MocapError(f"'condensed' must be {n * (n - 1) // 2} floats for {n} names, got"
+                         f" {values.dtype} {values.shape}", where)
+    m = np.zeros((n, n))
+    i, j = np.triu_indices(n, 1)
+    m[i, j] = values
+    m[j, i] = values
+    try:
+        options = json.loads(extra.get("options") or "{}")
+    except json.JSONDecodeError as e:
+        raise MocapError(f"'options' is not JSON: {e.msg}", where) from None
+    if not isinstance(options, dict):
+        raise MocapError("'options' must be an object", where)
+    try:
+        return DistanceMatrix(names, m, metric=extra.get("metric", ""), options=options,
+                              version=extra.get("version", ""), sha256=tuple(sha))
+    except ValueError as e:
+        raise MocapError(str(e), where) from None
 
 
 def _number(x) -> float:
