@@ -292,9 +292,10 @@ def main(argv=None) -> int:
         f" {len(t)}")
     if args.results:
         RESULTS.parent.mkdir(exist_ok=True)
-        RESULTS.write_text("# Exact nearest-neighbour search in a 10,000-motion library\n\n"
-                           "Written by `bench/library.py --results`.\n\n```\n"
-                           + "\n".join(lines) + "\n```\n")
+        command = " ".join(["bench/library.py", *(argv if argv is not None else sys.argv[1:])])
+        RESULTS.write_text(f"# Exact nearest-neighbour search in a library of {len(cs)} motions"
+                           f"\n\nWritten by `{command}`.\n\n```\n" + "\n".join(lines)
+                           + "\n```\n")
     return 0 if agree == len(t) else 1
 
 
