@@ -90,7 +90,7 @@ def rest_feature(motion, options):
     from mocapgeo.body.kinematics import UP, world_transforms
     from mocapgeo.body.model import Motion
     from mocapgeo.body.roles import find_roles
-    from mocapgeo.library.dataset import ground_path
+    from mocapgeo.library.motion_curves import ground_path
     from mocapgeo.manifold.curves import resample
 
     roles = find_roles(motion.skeleton).require()
@@ -137,14 +137,14 @@ def query_rank(curve_fn, db_paths, probe, opts, jobs):
 
 
 def cross_rig(jobs) -> list[str]:
-    from mocapgeo.library import dataset
+    from mocapgeo.library import dataset, motion_curves
     from mocapgeo.library import distance as dist
 
     db = sorted(str(p) for p in SUBJECT16.glob("*.amc"))
     opts = dist.options("shape", features="bones")
     lines = ["| feature | rank of 16_15 | d(own take) | d(nearest other) | other / own |",
              "|---|---|---|---|---|"]
-    for name, fn in (("(a) bones", dataset.motion_curve), ("(b) rest", rest_feature)):
+    for name, fn in (("(a) bones", motion_curves.motion_curve), ("(b) rest", rest_feature)):
         rank, own, other, sec = query_rank(fn, db, MB, opts, jobs)
         lines.append(f"| {name} | {rank} | {own:.3f} | {other:.3f} | {other / own:.2f} |")
         print(f"  cross-rig {name}: rank {rank}, {sec:.0f} s", file=sys.stderr)

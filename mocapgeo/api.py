@@ -35,7 +35,8 @@ from mocapgeo.io.matrix import DistanceMatrix, read_matrix
 from mocapgeo.library import cluster as clustering
 from mocapgeo.library import distance as dist
 from mocapgeo.library.cluster import Clustering
-from mocapgeo.library.dataset import DEFAULT_SAMPLES, CurveSet
+from mocapgeo.library.dataset import CurveSet
+from mocapgeo.library.motion_curves import DEFAULT_SAMPLES
 from mocapgeo.loop.loopify import LoopResult
 from mocapgeo.loop.loopify import loopify as loop_motion
 from mocapgeo.threads import BLAS_THREADS

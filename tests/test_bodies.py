@@ -17,7 +17,7 @@ from mocapgeo.body.directions import SEGMENTS, bone_directions
 from mocapgeo.body.kinematics import local_rotations
 from mocapgeo.body.roles import find_roles
 from mocapgeo.errors import MocapError
-from mocapgeo.library import dataset
+from mocapgeo.library import dataset, motion_curves
 from mocapgeo.library import distance as dist
 
 MB_16_15 = SHARED / "bvh" / "cmu-imusim-motionbuilder" / "16_15.bvh"
@@ -100,8 +100,8 @@ def test_mixed_layouts_are_compared_on_bodies():
 
 def test_one_layout_keeps_its_features():
     cs = dataset.load_set([str(SAMPLES / "16_15.amc"), str(SAMPLES / "16_35.amc")],
-                          dataset.CurveOptions(20))
-    assert cs.options.features == dataset.DEFAULT_FEATURES and len(set(cs.layouts)) == 1
+                          motion_curves.CurveOptions(20))
+    assert cs.options.features == motion_curves.DEFAULT_FEATURES and len(set(cs.layouts)) == 1
 
 
 @needs_shared

@@ -120,19 +120,19 @@ def test_blend_and_mean_ignore_the_triples(ra, rb):
 @settings(max_examples=5, deadline=None)
 @given(rewrite=rewrites)
 def test_distances_ignore_the_triples(rewrite):
-    from mocapgeo.library import dataset
+    from mocapgeo.library import dataset, motion_curves
     from mocapgeo.library import distance as dist
 
     a, b = sample("16_15"), sample("16_35")
     a2 = random_rewrite(a, *rewrite)
     for metric in ("l2", "shape"):
-        for features in dataset.FEATURES:
+        for features in motion_curves.FEATURES:
             opts = dist.options(metric, 24, features=features)
-            ca, cb = (dataset.motion_curve(x, opts.curve) for x in (a, b))
-            c2 = dataset.motion_curve(a2, opts.curve)
+            ca, cb = (motion_curves.motion_curve(x, opts.curve) for x in (a, b))
+            c2 = motion_curves.motion_curve(a2, opts.curve)
             assert np.max(np.abs(ca - c2)) < 1e-9
             if metric == "shape" and features == "bones":
-                prepared = dataset.prepare(np.stack([ca, cb, c2]), metric,
+                prepared = dataset.metric_data(np.stack([ca, cb, c2]), metric,
                                            opts.curve.route_weight)
                 d, _ = dist.pair_block(prepared, np.array([[0, 1], [2, 1]]), metric)
                 assert abs(d[0] - d[1]) < 1e-9

@@ -49,7 +49,7 @@ def body_heading(points: np.ndarray, roles) -> np.ndarray:
     points: (F, J, 3) world joint positions; roles: a RoleMap of the skeleton.  The facing
     direction is the left-right axis (left hip minus right hip plus left shoulder minus right
     shoulder) crossed with the vertical, on the ground; its angle measured like
-    :func:`mocapgeo.library.dataset.heading` (0 along the ground axis after the vertical).
+    :func:`mocapgeo.library.motion_curves.heading` (0 along the ground axis after the vertical).
     """
     j = roles.joints
     lateral = (points[:, j["left_hip"]] - points[:, j["right_hip"]]

@@ -126,12 +126,12 @@ def world_targets(motion: Motion, source_roles, skeleton: Skeleton, target_roles
 def _channel_values(local: Rotation, index: int, skeleton: Skeleton) -> np.ndarray:
     """(F, k) radians: the joint's k rotation channels expressing ``local`` (or its part: a
     1-channel joint turns its bone's child as near where ``local`` puts it as its axis allows)."""
-    from mocapgeo.body.features import euler_angles
+    from mocapgeo.body.features import joint_channels
 
     joint = skeleton.joints[index]
     cols = [c for c in joint.channels if skeleton.channels[c].kind == "rotation"]
     if len(cols) == 3:
-        return euler_angles(local, joint.euler, joint.axis)
+        return joint_channels(local, joint.euler, joint.axis)
     c = Rotation.from_matrix(joint.axis)
     e = c.inv() * local * c
     axes = joint.euler

@@ -10,7 +10,7 @@ means work on curves of channel values, so they must not see the choice: each wo
 :func:`continuous_euler` of its inputs, whose channels are a function of the joints' rotations
 alone.  On the first frame every joint's triple is scipy's principal one (angles in
 (-180, 180], the middle one in [-90, 90] for distinct axes); on every later frame it is the
-equivalent triple nearest to the previous frame's (:func:`mocapgeo.body.features.euler_angles`),
+equivalent triple nearest to the previous frame's (:func:`mocapgeo.body.features.joint_channels`),
 so the channels are continuous in time, as other tools need to interpolate them.  A file that
 is already continuous keeps its values (shifted by whole turns where its first frame is not
 principal), so its loops, blends and distances are unchanged; a file that flips gets the path
@@ -181,10 +181,10 @@ class RotationChart:
         ``near`` (F, k) radians (the clip's own values, for continuity)."""
         from scipy.spatial.transform import Rotation
 
-        from mocapgeo.body.features import euler_angles
+        from mocapgeo.body.features import joint_channels
 
         out = np.array(values, dtype=np.float64, copy=True)
         for pos, euler, ref in self.joints:
             rot = ref * Rotation.from_rotvec(values[:, pos])
-            out[:, pos] = euler_angles(rot, euler, reference=near[:, pos])
+            out[:, pos] = joint_channels(rot, euler, reference=near[:, pos])
         return out
