@@ -17,7 +17,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = ROOT / "data" / "samples"
-#: the bounds of every hostile case (issue: within 10 s and 500 MB)
+#: the bounds of every hostile case: it ends within 10 s of CPU and 500 MB
 MEMORY_BYTES = 500 * 2**20
 CPU_SECONDS = 10
 #: wall-clock guard against a hang (generous: the machine may be loaded)

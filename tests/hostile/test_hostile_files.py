@@ -160,7 +160,7 @@ def test_stdout_on_a_full_device_is_a_one_line_error(lib):
 # -- sizes --------------------------------------------------------------------------------------
 
 def test_a_10000_bone_chain_is_read_within_the_bounds(tmp_path):
-    """The hierarchy check walks each bone once (a chain used to cost n^3)."""
+    """The hierarchy check walks each bone once, so a long chain costs linear time."""
     text = (SAMPLES / "16.asf").read_text()
     head = text[:text.index(":bonedata")]
     n = 10_000
