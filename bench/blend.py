@@ -110,12 +110,12 @@ def pair_table(a_name: str, b_name: str) -> dict:
     from mocapgeo import io
     from mocapgeo.blending import blend as bl
     a, b = io.load(str(_path(a_name))), io.load(str(_path(b_name)))
-    ca, cb, _ = bl.prepare(a, b, "shape")
+    ca, cb, _ = bl.cut_clips(a, b, "shape")
     inputs = {"A": _quality(ca.motion), "B": _quality(cb.motion)}
-    runs = {"geo": {"linear": False, "fit_feet": True},
-            "geo-raw": {"linear": False, "fit_feet": False},
-            "linear": {"linear": True, "fit_feet": False},
-            "lin-reg": {"linear": "aligned", "fit_feet": False}}
+    runs = {"geo": {"method": "geodesic", "fit_feet": True},
+            "geo-raw": {"method": "geodesic", "fit_feet": False},
+            "linear": {"method": "linear", "fit_feet": False},
+            "lin-reg": {"method": "linear-aligned", "fit_feet": False}}
     out = {"inputs": inputs}
     for name, kw in runs.items():
         res = bl.blend_clips(ca, cb, S_VALUES, space="shape", **kw)
@@ -159,9 +159,9 @@ def offset_study(a_name: str, b_name: str, t: dict) -> dict:
     from mocapgeo.blending import blend as bl
 
     a, b = io.load(str(_path(a_name))), io.load(str(_path(b_name)))
-    ca, cb, _ = bl.prepare(a, b, "shape")
+    ca, cb, _ = bl.cut_clips(a, b, "shape")
     s, m = 0.5, ca.n_frames
-    g = bl.geometry(ca, cb, "shape", m, [s], linear=True)
+    g = bl.geometry(ca, cb, "shape", m, [s], method="linear")
     ft, sk = ca.motion.frame_time, ca.motion.skeleton
     n = bl.output_frames((1 - s) * ca.duration + s * cb.duration, ft, True)
     grid = curves.sample_times(m, True)
@@ -169,11 +169,11 @@ def offset_study(a_name: str, b_name: str, t: dict) -> dict:
     def linear_at(delta: float) -> dict:
         gd = dataclasses.replace(g, cb=curves.evaluate(g.cb, delta + grid, True,
                                                        bl.RESAMPLE_KIND), shift=delta)
-        return _quality(bl.to_motion(bl.blend_curve(gd, s, True), gd, ca, cb, (1 - s, s), ft,
-                                     sk, n, "linear")[0])
+        return _quality(bl.to_motion(bl.blend_curve(gd, s, method="linear"), gd, ca, cb,
+                                     (1 - s, s), ft, sk, n, "linear")[0])
 
     lin = [linear_at(delta) for delta in OFFSETS]
-    shift = bl.geometry(ca, cb, "shape", m, [s], linear="aligned").shift
+    shift = bl.geometry(ca, cb, "shape", m, [s], method="linear-aligned").shift
     at_aligned = linear_at(shift)
     geo = t["geo"][S_VALUES.index(s)]
     out = {k: (geo[k], np.array([q[k] for q in lin])) for k in OFFSET_METRICS}
@@ -279,10 +279,10 @@ def stage_table(a_name: str, b_name: str) -> None:
     from mocapgeo.body.kinematics import world_positions
 
     a, b = io.load(str(_path(a_name))), io.load(str(_path(b_name)))
-    ca, cb, _ = bl.prepare(a, b, "shape")
+    ca, cb, _ = bl.cut_clips(a, b, "shape")
     m = ca.n_frames
     g = bl.geometry(ca, cb, "shape", m, S_VALUES)
-    gl = bl.geometry(ca, cb, "shape", m, S_VALUES, linear="aligned")
+    gl = bl.geometry(ca, cb, "shape", m, S_VALUES, method="linear-aligned")
     ft, sk = ca.motion.frame_time, ca.motion.skeleton
     print(f"== stages {a_name} -> {b_name} (aligned distance {g.length:.3f} rad)")
     print(f"  {'':<34}" + "".join(f"{k:>18}" for k in STAGE_METRICS) + "   peak at")
@@ -322,10 +322,8 @@ def stage_table(a_name: str, b_name: str) -> None:
                                 (1 - s) * g.srv_a.start + s * g.srv_b.start, True).curve()
         row(f"s={s:.2f} geo, slerp only", play(slerp + (1 - s) * g.detail_a + s * g.detail_b))
         if s == 0.5:
-            saved = bl.DETAIL_SMOOTHING_S
-            bl.DETAIL_SMOOTHING_S = 0.0
-            g0 = bl.geometry(ca, cb, "shape", m, S_VALUES)
-            bl.DETAIL_SMOOTHING_S = saved
+            g0 = bl.geometry(ca, cb, "shape", m, S_VALUES,
+                             options=bl.BlendOptions(detail_smoothing_s=0.0))
             raw0 = bl.to_motion(bl.blend_curve(g0, s), g0, ca, cb, w, ft, sk, n, "x")[0]
             row(f"s={s:.2f} geo-raw, no detail split", raw0)
             g_nb = dataclasses.replace(g, durations=(0.0, 0.0))
@@ -333,15 +331,16 @@ def stage_table(a_name: str, b_name: str) -> None:
             row(f"s={s:.2f} geo-raw, no band limit", raw_nb)
             lay = bl.layout(sk, ca.root is not None)
             row(f"s={s:.2f} geo-raw, knees from lin-reg",
-                play(_lower_legs_from(bl.blend_curve(g, s), bl.blend_curve(gl, s, True), sk,
-                                      lay)))
+                play(_lower_legs_from(bl.blend_curve(g, s),
+                                      bl.blend_curve(gl, s, method="linear-aligned"), sk, lay)))
         raw = play(bl.blend_curve(g, s))
         row(f"s={s:.2f} geo-raw", raw)
         row(f"s={s:.2f} geo", rootblend.fit_to_feet(raw, bl.fit_strength(s)))
-        lin_reg = bl.to_motion(bl.blend_curve(gl, s, True), gl, ca, cb, w, ft, sk, n, "x")[0]
+        lin_reg = bl.to_motion(bl.blend_curve(gl, s, method="linear-aligned"), gl, ca, cb, w,
+                               ft, sk, n, "x")[0]
         row(f"s={s:.2f} lin-reg", lin_reg)
         row(f"s={s:.2f} linear", bl.blend_clips(ca, cb, [s], space="shape",
-                                                linear=True).motions[0])
+                                                method="linear").motions[0])
         if s == 0.5:
             bands = [bq.jerk_bands(world_positions(mo, end_sites=False), ft, BAND_EDGES)
                      for mo in (raw0, raw_nb, raw, lin_reg)]
@@ -361,13 +360,15 @@ def self_blend() -> None:
     from mocapgeo.blending import blend as bl
 
     a = io.load(str(_path("16_15")))
-    _, _, cut = bl.prepare(a, a, "shape", cycles=(1, 1))
+    _, _, cut = bl.cut_clips(a, a, "shape", cycles=(1, 1))
     w0, w1 = cut["a"]["window"]
-    ca, cb, _ = bl.prepare(a, a, "shape", windows=((w0, w1), (w0 + SELF_SHIFT, w1 + SELF_SHIFT)))
+    ca, cb, _ = bl.cut_clips(a, a, "shape",
+                             windows=((w0, w1), (w0 + SELF_SHIFT, w1 + SELF_SHIFT)))
     rows = {"A": ca.motion.with_frames(ca.motion.frames[:ca.n_frames]),
             f"A {SELF_SHIFT} frames later": cb.motion.with_frames(cb.motion.frames[:cb.n_frames]),
             "geo s=0.5": bl.blend_clips(ca, cb, [0.5], space="shape").motions[0],
-            "linear s=0.5": bl.blend_clips(ca, cb, [0.5], space="shape", linear=True).motions[0]}
+            "linear s=0.5": bl.blend_clips(ca, cb, [0.5], space="shape",
+                                           method="linear").motions[0]}
     print(f"== 16_15 blended with itself {SELF_SHIFT} frames later (window {w0}..{w1})")
     for name, mo in rows.items():
         q = _quality(mo)
@@ -385,7 +386,7 @@ def speed(quick: bool) -> None:
     b = b.with_frames(b.frames[:500])
     reps = 1 if quick else 3
     for space in ("open", "shape"):
-        ca, cb, _ = bl.prepare(a, b, space)
+        ca, cb, _ = bl.cut_clips(a, b, space)
         bl.blend_clips(ca, cb, [0.5], space=space, samples=200)     # compile / warm up
         t0 = time.process_time()
         for _ in range(reps):

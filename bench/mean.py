@@ -6,12 +6,13 @@ shape space by:
 - before  : the earlier mean (``mocapgeo/ops/mean.py`` at ``BASELINE_COMMIT``, read from
             git history): the geometry on the raw curves, in shape space the Karcher rounds on
             raw (unsmoothed) DP warps; foot-fitted root;
-- no-split: the current code with ``split=False`` (shape space: smoothed warps, raw curves);
+- no-split: the current code with ``detail_smoothing_s=0`` (shape space: smoothed warps, raw
+            curves);
 - after   : the current default (movement through the Karcher mean, details averaged
             linearly at the aligned times, smoothed warps); foot-fitted root;
 - after-raw: the same mean without the foot fit;
 - linear  : the weighted average of the curves at the same aligned times and clock
-            (``linear=True``), root not foot-fitted (the baseline, as ``blend --linear``).
+            (``method="linear"``), root not foot-fitted (the baseline, as ``blend --linear``).
 
 Measures (``mocapgeo.blending.quality``, world-space forward kinematics): foot skating
 (units/s), raw and low-passed jerk (units/s^3), dimensionless jerk, motion speed; the inputs'
@@ -73,7 +74,8 @@ def _timed(fn, *args, **kw):
 def run_set(motions, space: str, old) -> dict:
     """Every method's mean of ``motions`` in ``space``: {method: (motion, report, seconds)},
     plus the inputs' loops under 'inputs'."""
-    from mocapgeo.blending import blend as bl
+    import dataclasses
+
     from mocapgeo.blending import mean as mn
     from mocapgeo.blending import rootblend
 
@@ -81,16 +83,17 @@ def run_set(motions, space: str, old) -> dict:
     res, dt = _timed(old.mean_motion, motions, space=space)
     out["before"] = (res.motion, res.report, dt)
     if space == "shape":
-        res, dt = _timed(mn.mean_motion, motions, space=space, split=False)
-        out["no-split"] = (res.motion, res.report, dt)
+        res, dt = _timed(mn.mean_motion, motions, space=space,
+                         options=dataclasses.replace(mn.MEAN_OPTIONS, detail_smoothing_s=0.0))
+        out["no-split"] = (res.motion, res.report.to_dict(), dt)
     res, dt = _timed(mn.mean_motion, motions, space=space, fit_feet=False)
-    out["after-raw"] = (res.motion, res.report, dt)
-    w = np.asarray(res.report["weights"])
-    strength = float(np.clip((1.0 - w.max()) / bl.FIT_RAMP, 0.0, 1.0))
+    out["after-raw"] = (res.motion, res.report.to_dict(), dt)
+    w = np.asarray(res.report.weights)
+    strength = float(np.clip((1.0 - w.max()) / mn.MEAN_OPTIONS.fit_ramp, 0.0, 1.0))
     fitted, dt_fit = _timed(rootblend.fit_to_feet, res.motion, strength)
-    out["after"] = (fitted, res.report, dt + dt_fit)
-    res, dt = _timed(mn.mean_motion, motions, space=space, linear=True, fit_feet=False)
-    out["linear"] = (res.motion, res.report, dt)
+    out["after"] = (fitted, res.report.to_dict(), dt + dt_fit)
+    res, dt = _timed(mn.mean_motion, motions, space=space, method="linear", fit_feet=False)
+    out["linear"] = (res.motion, res.report.to_dict(), dt)
     clips, _ = mn.clips_for(motions, space)
     out["inputs"] = [c.motion.with_frames(c.motion.frames[:c.n_frames]) for c in clips]
     return out
@@ -137,7 +140,7 @@ def pair_blend(names) -> None:
 
     a, b = (io.load(str(_path(n))) for n in names)
     print(f"== blend {names[0]} -> {names[1]} at s = 0.5, shape space (compare the mean above)")
-    for label, kw in (("geodesic", {}), ("linear", {"linear": True})):
+    for label, kw in (("geodesic", {}), ("linear", {"method": "linear"})):
         res, dt = _timed(bl.blend, a, b, [0.5], space="shape", **kw)
         q = bq.quality(res.motions[0])
         print(f"  {label:<12}" + "".join(f"{q[k]:14.5g}" for k in METRICS) + f"   {dt:.1f} s CPU")

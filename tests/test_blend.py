@@ -38,7 +38,7 @@ def run():
 
 @pytest.fixture(scope="module")
 def shape_clips(walk, run):
-    return bl.prepare(walk, run, "shape")
+    return bl.cut_clips(walk, run, "shape")
 
 
 def _chain(euler="xyz", unit="deg") -> Skeleton:
@@ -291,10 +291,10 @@ def test_shape_blend_skates_no_more_than_the_inputs(shape_clips):
 def test_shared_walk_run_pair_skating():
     a = _load("16_21.amc", SUBJECT16)
     b = _load("16_45.amc", SUBJECT16)
-    ca, cb, _ = bl.prepare(a, b, "shape")
+    ca, cb, _ = bl.cut_clips(a, b, "shape")
     worst = max(quality.foot_skating(ca.motion), quality.foot_skating(cb.motion))
     res = bl.blend_clips(ca, cb, [0.5], space="shape")
-    lin = bl.blend_clips(ca, cb, [0.5], space="shape", linear=True)
+    lin = bl.blend_clips(ca, cb, [0.5], space="shape", method="linear")
     sk = quality.foot_skating(res.motions[0])
     assert sk <= 1.1 * worst
     assert sk < quality.foot_skating(lin.motions[0])
@@ -373,10 +373,10 @@ def test_geodesic_adds_no_high_frequencies(shape_clips):
     # jerk above 8 Hz is no larger (it was 1.30-1.35x without the detail split)
     ca, cb, _ = shape_clips
     g = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5])
-    gl = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5], linear="aligned")
+    gl = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5], method="linear-aligned")
     geo = _at_clock(g, ca, cb, 0.5)[0]
     ft, sk = ca.motion.frame_time, ca.motion.skeleton
-    lin = bl.to_motion(bl.blend_curve(gl, 0.5, True), gl, ca, cb, (0.5, 0.5), ft, sk,
+    lin = bl.to_motion(bl.blend_curve(gl, 0.5, method="linear-aligned"), gl, ca, cb, (0.5, 0.5), ft, sk,
                        geo.n_frames, "l")[0]
     edges = (0.0, 8.0, 16.0, 1e9)
     bands = [quality.jerk_bands(world_positions(m, end_sites=False), ft, edges)
@@ -392,7 +392,7 @@ def _check_clock_adds_little_jerk(ca, cb):
     # each input played at the blend's clock (its warp's speed changes) against itself at
     # its own pace, at s = 0.5: with the warp smoothed over 3 % of the cycle (before session
     # 3) the clock made them 1.24-2.0x as jerky per unit of movement (DJ) and 1.4-2.4x in
-    # smooth jerk; smoothed over WARP_SMOOTHING at most 1.06x and 1.13x
+    # smooth jerk; smoothed over BlendOptions.warp_smoothing at most 1.06x and 1.13x
     g = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5])
     ft, sk = ca.motion.frame_time, ca.motion.skeleton
     n = bl.output_frames(0.5 * (ca.duration + cb.duration), ft, True)
@@ -414,7 +414,7 @@ def test_blend_clock_adds_little_jerk(shape_clips):
 @needs_shared
 def test_shared_blend_clock_adds_little_jerk():
     a, b = (_load(f"{name}.amc", SUBJECT16) for name in ("16_22", "16_46"))
-    ca, cb, _ = bl.prepare(a, b, "shape")
+    ca, cb, _ = bl.cut_clips(a, b, "shape")
     _check_clock_adds_little_jerk(ca, cb)
 
 
@@ -425,7 +425,7 @@ def _departure_and_measures(ca, cb, s_values):
     import dataclasses
 
     g = bl.geometry(ca, cb, "shape", ca.n_frames, s_values)
-    gl = bl.geometry(ca, cb, "shape", ca.n_frames, s_values, linear="aligned")
+    gl = bl.geometry(ca, cb, "shape", ca.n_frames, s_values, method="linear-aligned")
     ft, sk = ca.motion.frame_time, ca.motion.skeleton
     out = []
     for gg in (g, dataclasses.replace(g, durations=(0.0, 0.0))):
@@ -437,9 +437,9 @@ def _departure_and_measures(ca, cb, s_values):
             power = np.abs(np.fft.rfft(d, axis=0)) ** 2
             high = power[np.fft.rfftfreq(len(d), dur / len(d)) > 16].sum() / power.sum()
             n = bl.output_frames(dur, ft, True)
-            geo, lin = (quality.quality(bl.to_motion(bl.blend_curve(x, s, x is gl), x, ca, cb,
-                                                     (1 - s, s), ft, sk, n, "x")[0])
-                        for x in (gg, gl))
+            geo, lin = (quality.quality(bl.to_motion(bl.blend_curve(x, s, method=meth), x, ca,
+                                                     cb, (1 - s, s), ft, sk, n, "x")[0])
+                        for x, meth in ((gg, "geodesic"), (gl, "linear-aligned")))
             rows.append((high, geo, lin))
         out.append(rows)
     return out
@@ -466,7 +466,7 @@ def test_geodesic_departs_from_the_linear_mix_only_in_the_movement_band(shape_cl
 @pytest.mark.parametrize("pair", [("16_22", "16_46"), ("16_32", "16_46")])
 def test_shared_geodesic_departs_only_in_the_movement_band(pair):
     a, b = (_load(f"{name}.amc", SUBJECT16) for name in pair)
-    ca, cb, _ = bl.prepare(a, b, "shape")
+    ca, cb, _ = bl.cut_clips(a, b, "shape")
     _check_band_limit(ca, cb)
 
 
@@ -475,12 +475,12 @@ def test_linear_blend_of_a_take_with_itself_shifted_is_a_low_pass(walk):
     # 5 %), the linear blend averages the two phases, a two-tap low-pass, and so scores 0.64x
     # the raw and the dimensionless jerk: less jerk than the linear blend is no test of a
     # blend that keeps its inputs' movement
-    _, _, cut = bl.prepare(walk, walk, "shape", cycles=(1, 1))
+    _, _, cut = bl.cut_clips(walk, walk, "shape", cycles=(1, 1))
     w0, w1 = cut["a"]["window"]
-    ca, cb, _ = bl.prepare(walk, walk, "shape", windows=((w0, w1), (w0 + 5, w1 + 5)))
+    ca, cb, _ = bl.cut_clips(walk, walk, "shape", windows=((w0, w1), (w0 + 5, w1 + 5)))
     qa = quality.quality(ca.motion.with_frames(ca.motion.frames[:ca.n_frames]))
     geo = quality.quality(bl.blend_clips(ca, cb, [0.5], space="shape").motions[0])
-    lin = quality.quality(bl.blend_clips(ca, cb, [0.5], space="shape", linear=True).motions[0])
+    lin = quality.quality(bl.blend_clips(ca, cb, [0.5], space="shape", method="linear").motions[0])
     for key in ("jerk_smooth", "jerk_dimless"):
         assert abs(geo[key] / qa[key] - 1.0) < 0.05, key
         assert lin[key] < 0.8 * qa[key], key
@@ -595,11 +595,11 @@ def test_open_mean_is_closer_than_any_member(walk, run):
     m = 80
     res = mn.mean_motion(motions, space="open", samples=m)
     qs = _open_curves(motions, m)
-    cost_mean = sum(d ** 2 for d in res.report["distances"])
+    cost_mean = sum(d ** 2 for d in res.report.distances)
     for qi in qs:
         cost_i = sum(float(sphere.distance(qi, qj)) ** 2 for qj in qs)
         assert cost_mean < cost_i
-    assert res.report["costs"] == sorted(res.report["costs"], reverse=True)
+    assert res.report.costs == sorted(res.report.costs, reverse=True)
     assert res.motion.n_frames > 2
 
 
@@ -665,12 +665,12 @@ def test_closed_mean_is_closer_than_any_member(walk, run):
     c0 = bl.resample_clip(clips[0], m)
     qs = [cc.project(curves.to_srv(bl.match_turns(bl.resample_clip(c, m), c0,
                                                    c0.shape[1] - 1), True).q) for c in clips]
-    cost_mean = sum(d ** 2 for d in res.report["distances"])
+    cost_mean = sum(d ** 2 for d in res.report.distances)
     for i, qi in enumerate(qs):
         cost_i = sum(geodesic.path_straighten(qi, qj).length ** 2
                      for j, qj in enumerate(qs) if j != i)
         assert cost_mean < cost_i
-    assert res.report["converged"]
+    assert res.report.converged
 
 
 def test_cycle_counts_matched(shape_clips):
@@ -718,7 +718,7 @@ def test_a_double_period_walk_matches_a_short_run_played_twice():
     Matched 1:1 the blend warped two strides onto one and skated 1.09x the worse input."""
     a = _load("16_26.amc", SUBJECT16)
     b = _load("16_39.amc", SUBJECT16)
-    ca, cb, cut = bl.prepare(a, b, "shape")
+    ca, cb, cut = bl.cut_clips(a, b, "shape")
     assert (cut["a"]["cycles"], cut["b"]["cycles"], cut["b"]["repeats"]) == (1, 2, 2)
     worse = max(quality.foot_skating(c.motion.with_frames(c.motion.frames[:c.n_frames]))
                 for c in (ca, cb))
@@ -730,5 +730,5 @@ def test_a_double_period_walk_matches_a_short_run_played_twice():
 def test_two_run_cycles_match_a_double_period_walk():
     a = _load("16_24.amc", SUBJECT16)     # its detected period holds two gait cycles
     b = _load("16_37.amc", SUBJECT16)
-    _, _, cut = bl.prepare(a, b, "shape")
+    _, _, cut = bl.cut_clips(a, b, "shape")
     assert (cut["a"]["cycles"], cut["b"]["cycles"]) == (1, 2)

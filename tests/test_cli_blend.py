@@ -134,7 +134,7 @@ def test_mean_linear_baseline_matches_the_library(tmp_path):
     r = mg("mean", WALK, RUN, "--space", "shape", "--linear", "-o", out, "--report", rep)
     assert r.returncode == 0, r.stderr
     assert "linear" in r.stderr and json.loads(rep.read_text())["method"] == "linear"
-    lib = mean_motion([io.load(WALK), io.load(RUN)], space="shape", fit_feet=False, linear=True)
+    lib = mean_motion([io.load(WALK), io.load(RUN)], space="shape", fit_feet=False, method="linear")
     assert out.read_text() == io.dumps(lib.motion, "bvh")
 
 

@@ -204,18 +204,18 @@ def check_loop(original: Motion, result):
     # velocity change across the seam as played, against the median inside
     played = _played_seam(out)
     assert played.jerk_ratio <= JERK_RATIO, played
-    assert r["after"]["jerk_ratio"] <= JERK_RATIO
+    assert r.after["jerk_ratio"] <= JERK_RATIO
     # world gap at the seam below the median frame-to-frame movement (in place)
     _, ip_after = in_place_motions(original, result)
     w = world_positions(ip_after)
     ws = seam.world_seam(w[:m], w[m])
     assert np.all(ws.gap < ws.median_step + 1e-12)
     # and the step where the loop wraps is an ordinary frame's step (1.25: as for the velocity)
-    assert r["after"]["world_step_ratio"] <= JERK_RATIO
+    assert r.after["world_step_ratio"] <= JERK_RATIO
     # angle changes
-    assert r["change"]["rms_deg"] <= RMS_CHANGE
-    assert r["change"]["max_deg"] <= MAX_CHANGE
-    if r["root"]["written_with_drift"]:
+    assert r.change["rms_deg"] <= RMS_CHANGE
+    assert r.change["max_deg"] <= MAX_CHANGE
+    if r.root["written_with_drift"]:
         _check_root_travel(original, result)
     return played
 
@@ -229,7 +229,7 @@ def _check_root_travel(original: Motion, result):
     if not lay.travels:
         return
     h = out.frames[:, [lay.position[0], lay.position[2]]]
-    disp = np.asarray(result.report["root"]["displacement"])
+    disp = np.asarray(result.report.root["displacement"])
     steps = np.linalg.norm(np.diff(h, axis=0), axis=1)
     wrap = np.linalg.norm(h[0] + disp - h[-1])
     assert wrap <= 2.0 * np.median(steps) + 1e-3 * np.linalg.norm(disp)
@@ -250,7 +250,7 @@ def test_loopify_synthetic_walk_is_closed_smooth_and_travels():
     check_loop(m, res)
     r = res.report
     # travel: 10 units/s over a 1 s cycle, along +z
-    dx, dz = r["root"]["displacement"]
+    dx, dz = r.root["displacement"]
     assert abs(dz - 10.0) < 0.3 and abs(dx) < 0.3
     out = res.motion
     lay = rootmotion.root_layout(out.skeleton)
@@ -266,7 +266,7 @@ def test_loopify_in_place_and_turning_loop():
     res = loopify(m, in_place=True)
     check_loop(m, res)
     r = res.report
-    assert abs(r["root"]["turn_deg"] / r["window"]["seconds"] - 30.0) < 2.0  # per second
+    assert abs(r.root["turn_deg"] / r.window["seconds"] - 30.0) < 2.0  # per second
     out = res.motion
     lay = rootmotion.root_layout(out.skeleton)
     h = out.frames[:, [lay.position[0], lay.position[2]]]
@@ -281,9 +281,9 @@ def test_closure_alone_leaves_the_velocity_jump_c1_removes_it():
     m = walker(seconds=6.0, noise=0.05)
     c0 = loopify(m, smooth_seam=False)
     c1 = loopify(m)
-    assert c0.report["after"]["pose_gap_max_deg"] < 1e-6
-    assert c1.report["after"]["jerk_ratio"] <= c0.report["after"]["jerk_ratio"]
-    assert c1.report["after"]["jerk_ratio"] <= JERK_RATIO
+    assert c0.report.after["pose_gap_max_deg"] < 1e-6
+    assert c1.report.after["jerk_ratio"] <= c0.report.after["jerk_ratio"]
+    assert c1.report.after["jerk_ratio"] <= JERK_RATIO
 
 
 def test_user_window_and_errors():
@@ -326,8 +326,8 @@ def test_samples_loop_within_the_issue_numbers(name):
     m = load(str(SAMPLES / f"{name}.amc"))
     res = loopify(m)
     check_loop(m, res)
-    assert res.report["root"]["distance"] > 0
-    assert res.report["before"]["jerk_ratio"] > res.report["after"]["jerk_ratio"]
+    assert res.report.root["distance"] > 0
+    assert res.report.before["jerk_ratio"] > res.report.after["jerk_ratio"]
 
 
 SUBJECT16_TAKES = ["16_15", "16_16", "16_21", "16_35", "16_36", "16_45", "16_55"]
@@ -341,7 +341,7 @@ def test_subject16_walks_and_runs(name):
     m = load(str(SUBJECT16 / f"{name}.amc"))
     res = loopify(m)
     check_loop(m, res)
-    disp = res.report["root"]["displacement"]
+    disp = res.report.root["displacement"]
     assert np.hypot(*disp) > 10.0  # a walk or run moves on by a stride per cycle
 
 

@@ -3,6 +3,8 @@ property on the movements, weights, and the split's effect on real takes."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from conftest import SAMPLES, SUBJECT16, needs_shared
@@ -48,7 +50,7 @@ def _movements(motions, space, m):
     qs = []
     for clip in clips:
         c = bl.match_turns(bl.resample_clip(clip, m), c0, c0.shape[1] - 1)
-        smooth, _ = bl.split_detail(c, closed, bl.DETAIL_SMOOTHING_S * m / clip.duration)
+        smooth, _ = bl.split_detail(c, closed, bl.BlendOptions().detail_smoothing_s * m / clip.duration)
         q = curves.to_srv(smooth, closed).q
         qs.append(cc.project(q) if closed else q)
     return np.stack(qs)
@@ -67,14 +69,14 @@ def test_mean_of_movements_is_closer_than_any_member(trio, space, m):
     qs = _movements(trio, space, m)
     ref = km.karcher_mean(qs, closed=closed)
     # the mean averages exactly these movements
-    np.testing.assert_allclose(res.report["distances"], ref.distances, atol=1e-9)
-    cost_mean = sum(d ** 2 for d in res.report["distances"])
+    np.testing.assert_allclose(res.report.distances, ref.distances, atol=1e-9)
+    cost_mean = sum(d ** 2 for d in res.report.distances)
     for i, qi in enumerate(qs):
         cost_i = sum(_dist(qi, qj, closed) ** 2 for j, qj in enumerate(qs) if j != i)
         assert cost_mean < cost_i
-    assert res.report["converged"]
-    assert res.report["detail_smoothing_s"] == bl.DETAIL_SMOOTHING_S
-    assert res.report["costs"] == sorted(res.report["costs"], reverse=True)
+    assert res.report.converged
+    assert res.report.detail_smoothing_s == bl.BlendOptions().detail_smoothing_s
+    assert res.report.costs == sorted(res.report.costs, reverse=True)
 
 
 def test_shape_mean_is_closer_than_any_member(trio):
@@ -85,7 +87,7 @@ def test_shape_mean_is_closer_than_any_member(trio):
     m = 40
     res = mn.mean_motion(trio, space="shape", samples=m)
     qs = _movements(trio, "shape", m)
-    cost_mean = sum(d ** 2 for d in res.report["distances"])
+    cost_mean = sum(d ** 2 for d in res.report.distances)
     for i, qi in enumerate(qs):
         cost_i = sum(reparam.distance(qi, qj, closed=True) ** 2
                      for j, qj in enumerate(qs) if j != i)
@@ -96,17 +98,18 @@ def test_split_brings_noisy_takes_closer(trio):
     """Capture noise the takes do not share makes raw curves look far apart (the reason for
     the split): the movements of walk, run and jump loops lie nearer their mean."""
     split = mn.mean_motion(trio, space="closed", samples=40)
-    raw = mn.mean_motion(trio, space="closed", samples=40, split=False)
-    assert raw.report["detail_smoothing_s"] == 0.0
-    assert split.report["costs"][-1] < raw.report["costs"][-1]
+    raw = mn.mean_motion(trio, space="closed", samples=40,
+                         options=replace(mn.MEAN_OPTIONS, detail_smoothing_s=0.0))
+    assert raw.report.detail_smoothing_s == 0.0
+    assert split.report.costs[-1] < raw.report.costs[-1]
 
 
 @settings(deadline=None, max_examples=12)
-@given(member=st.integers(0, len(STARTS) - 1), linear=st.booleans())
-def test_one_weight_gives_that_member(windows, member, linear):
+@given(member=st.integers(0, len(STARTS) - 1), method=st.sampled_from(mn.METHODS))
+def test_one_weight_gives_that_member(windows, member, method):
     w = np.zeros(len(windows))
     w[member] = 3.0
-    res = mn.mean_motion(windows, weights=w, space="open", samples=WINDOW - 1, linear=linear)
+    res = mn.mean_motion(windows, weights=w, space="open", samples=WINDOW - 1, method=method)
     assert res.motion.n_frames == WINDOW
     got, want = world_positions(res.motion), world_positions(windows[member])
     assert np.abs(got - want).max() < 1e-6
@@ -124,7 +127,7 @@ def test_mean_ignores_the_order_and_scale_of_the_weights(windows, order, weights
                        weights=[scale * weights[i] for i in order],
                        space="open", samples=WINDOW - 1)
     assert np.abs(world_positions(a.motion) - world_positions(b.motion)).max() < 1e-6
-    np.testing.assert_allclose(sorted(a.report["distances"]), sorted(b.report["distances"]),
+    np.testing.assert_allclose(sorted(a.report.distances), sorted(b.report.distances),
                                atol=1e-9)
 
 
@@ -136,7 +139,7 @@ def test_equal_inputs_give_the_input(windows, space):
     want = clip.motion.with_frames(clip.motion.frames[:clip.n_frames])
     assert res.motion.n_frames == want.n_frames
     assert np.abs(world_positions(res.motion) - world_positions(want)).max() < 1e-6
-    assert max(res.report["distances"]) < 1e-6
+    assert max(res.report.distances) < 1e-6
 
 
 def test_shape_mean_with_one_weight_is_that_loop(trio):
@@ -150,8 +153,8 @@ def test_shape_mean_with_one_weight_is_that_loop(trio):
 
 def test_linear_mean_of_open_takes_is_the_weighted_average(windows):
     res = mn.mean_motion(windows[:2], weights=[1, 3], space="open", samples=WINDOW - 1,
-                         linear=True, fit_feet=False)
-    assert res.report["method"] == "linear"
+                         method="linear", fit_feet=False)
+    assert res.report.method == "linear"
     cols = windows[0].skeleton.columns("joint_rotation")
     want = 0.25 * windows[0].angles(cols) + 0.75 * windows[1].angles(cols)
     np.testing.assert_allclose(res.motion.angles(cols), want, atol=1e-9)
@@ -167,7 +170,8 @@ def test_walk_mean_jerk_within_its_inputs():
     stays within 1.1x the worse input's (without the split it does not)."""
     motions = [_load(f"{n}.amc", SUBJECT16) for n in ("16_15", "16_16", "16_21")]
     split = mn.mean_motion(motions, space="closed")
-    raw = mn.mean_motion(motions, space="closed", split=False)
+    raw = mn.mean_motion(motions, space="closed",
+                         options=replace(mn.MEAN_OPTIONS, detail_smoothing_s=0.0))
     clips, _ = mn.clips_for(motions, "closed")
     worst = max(_smooth_jerk(c.motion.with_frames(c.motion.frames[:c.n_frames]))
                 for c in clips)

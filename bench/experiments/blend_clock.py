@@ -13,7 +13,7 @@ Result (final tree): at 0.03 (session 2) phi' spans 0.16-2.1 and the clock makes
 1.2-2.0x as jerky per unit of movement (1.4-2.4x smooth jerk); at 0.08 phi' spans 0.56-1.4 and
 the clock adds at most 1.06x (1.13x).  Below linear on DJ: 0.03: 5/9, 0.08: 6/9 (the other
 three 1.03-1.06x), 1.0: 6/9 (1.01-1.04x), but then the worst foot skating is 1.37x the worse
-input (0.87x at 0.08).  So ``blend.WARP_SMOOTHING`` = 0.08; what no warp setting
+input (0.87x at 0.08).  So ``BlendOptions.warp_smoothing`` = 0.08; what no warp setting
 removes is the geodesic's own sharpening of the knee within the movement band and the plain
 linear blend's cancellation (see the README's "Where the jerk came from").
 
@@ -45,8 +45,8 @@ def _clips():
     from mocapgeo import io
     from mocapgeo.blending import blend as bl
 
-    return {p: bl.prepare(io.load(str(bench._path(p[0]))), io.load(str(bench._path(p[1]))),
-                          "shape")[:2] for p in bench.PAIRS}
+    return {p: bl.cut_clips(io.load(str(bench._path(p[0]))), io.load(str(bench._path(p[1]))),
+                            "shape")[:2] for p in bench.PAIRS}
 
 
 def _measures(ca, cb, **kw) -> list[dict]:
@@ -57,13 +57,13 @@ def _measures(ca, cb, **kw) -> list[dict]:
     return [bq.quality(m) for m in res.motions]
 
 
-def _clock_factors(ca, cb) -> tuple[float, float, list[float]]:
+def _clock_factors(ca, cb, options) -> tuple[float, float, list[float]]:
     """(min phi', max phi', [DJ and smooth jerk of A and B at the s = 0.5 clock / own pace])."""
     from mocapgeo.manifold import curves
     from mocapgeo.blending import blend as bl
     from mocapgeo.blending import quality as bq
 
-    g = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5])
+    g = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5], options=options)
     ft, sk = ca.motion.frame_time, ca.motion.skeleton
     n = bl.output_frames(0.5 * (ca.duration + cb.duration), ft, True)
     u = g.blend_time_inverse(curves.sample_times(n, True), 0.5)
@@ -83,30 +83,27 @@ def main() -> int:
     from mocapgeo.blending import blend as bl
 
     clips = _clips()
-    linear = {p: _measures(ca, cb, linear=True, fit_feet=False) for p, (ca, cb) in clips.items()}
+    linear = {p: _measures(ca, cb, method="linear", fit_feet=False)
+              for p, (ca, cb) in clips.items()}
     inputs = {p: [bench._quality(c.motion.with_frames(c.motion.frames[:c.n_frames]))
                   for c in cl] for p, cl in clips.items()}
-    saved = bl.WARP_SMOOTHING
-    try:
-        for width in WIDTHS:
-            bl.WARP_SMOOTHING = width
-            print(f"== warp smoothing {width} periods")
-            worst = 0.0
-            for p, (ca, cb) in clips.items():
-                geo = _measures(ca, cb)
-                ratios = [np.mean([q[k] for q in geo]) / np.mean([q[k] for q in linear[p]])
-                          for k in KEYS]
-                worst = max(worst, max(q["foot_skating"] for q in geo)
-                            / max(q["foot_skating"] for q in inputs[p]))
-                print(f"  {p[0]} -> {p[1]}  geo/linear " + "  ".join(
-                    f"{k} {r:.2f}" for k, r in zip(KEYS, ratios)))
-            print(f"  foot skating / worse input, max over pairs and s: {worst:.2f}")
-            for p in CLOCK_PAIRS:
-                lo, hi, f = _clock_factors(*clips[p])
-                print(f"  {p[0]} -> {p[1]}  phi' {lo:.2f}..{hi:.2f}  at the clock / own pace: "
-                      f"A DJ {f[0]:.2f} smooth {f[1]:.2f}, B DJ {f[2]:.2f} smooth {f[3]:.2f}")
-    finally:
-        bl.WARP_SMOOTHING = saved
+    for width in WIDTHS:
+        options = bl.BlendOptions(warp_smoothing=width)
+        print(f"== warp smoothing {width} periods")
+        worst = 0.0
+        for p, (ca, cb) in clips.items():
+            geo = _measures(ca, cb, options=options)
+            ratios = [np.mean([q[k] for q in geo]) / np.mean([q[k] for q in linear[p]])
+                      for k in KEYS]
+            worst = max(worst, max(q["foot_skating"] for q in geo)
+                        / max(q["foot_skating"] for q in inputs[p]))
+            print(f"  {p[0]} -> {p[1]}  geo/linear " + "  ".join(
+                f"{k} {r:.2f}" for k, r in zip(KEYS, ratios)))
+        print(f"  foot skating / worse input, max over pairs and s: {worst:.2f}")
+        for p in CLOCK_PAIRS:
+            lo, hi, f = _clock_factors(*clips[p], options)
+            print(f"  {p[0]} -> {p[1]}  phi' {lo:.2f}..{hi:.2f}  at the clock / own pace: "
+                  f"A DJ {f[0]:.2f} smooth {f[1]:.2f}, B DJ {f[2]:.2f} smooth {f[3]:.2f}")
     return 0
 
 

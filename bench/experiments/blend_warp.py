@@ -114,17 +114,17 @@ def main(argv: list[str]) -> int:
     original = bl.smooth_warp
     for an, bn in bench.PAIRS:
         a, b = io.load(str(bench._path(an))), io.load(str(bench._path(bn)))
-        ca, cb, _ = bl.prepare(a, b, "shape")
+        ca, cb, _ = bl.cut_clips(a, b, "shape")
         inp = [quality(c.motion.with_frames(c.motion.frames[:c.n_frames])) for c in (ca, cb)]
         lin = [quality(mo) for mo in bl.blend_clips(ca, cb, bench.S_VALUES, space="shape",
-                                                     linear=True).motions]
+                                                     method="linear").motions]
         for k in [0] + [int(x) for x in (argv or ["2"])]:
             if k:
                 bl.smooth_warp = _capture(original, [], [], k)
             res = bl.blend_clips(ca, cb, bench.S_VALUES, space="shape")
             bl.smooth_warp = original
             geo = [quality(mo) for mo in res.motions]
-            print(f"{an}/{bn} K={k} distance {res.report['geometry']['alignment']['distance_after']:.3f} "
+            print(f"{an}/{bn} K={k} distance {res.report.geometry['alignment']['distance_after']:.3f} "
                   + " ".join(f"{m} {np.mean([g[m] for g in geo]) / np.mean([x[m] for x in lin]):.2f}"
                              f"/{max(g[m] for g in geo) / max(x[m] for x in inp):.2f}"
                              for m in keys), flush=True)

@@ -7,18 +7,18 @@ Pipeline (:func:`blend`):
    cycle counts of A and B matched by :func:`matched_cycles`), its animation curve and its
    root track (:mod:`mocapgeo.blending.rootblend`).
    Curve = joint rotations (radians, unwrapped) + the root's tilt (its rotation without
-   heading) + root height / (skeleton height x ``HEIGHT_PER_RADIAN``): root height is blended
-   like an angle.  B's angle columns are moved by whole turns to lie within half a turn of A's.
+   heading) + root height / (skeleton height x ``height_per_radian``): root height is blended
+   like an angle (settings: :class:`BlendOptions`).  B's angle columns are moved by whole turns to lie within half a turn of A's.
 2. **Curves.**  Time is rescaled to [0, 1] (MATH.md s.2): both curves are resampled to the same
    M segments (default: A's own, so s = 0 gives A back exactly) and split into their movement
-   (Gaussian low-pass, ``DETAIL_SMOOTHING_S``) and the detail above it (capture noise); the
+   (Gaussian low-pass, ``detail_smoothing_s``) and the detail above it (capture noise); the
    movement is SRV-mapped and normalized (:func:`split_detail` says why).
 3. **Geodesic.**  ``open``: slerp on C^o.  ``closed``: both SRVs projected onto C^c, then the
    path-straightening geodesic.  ``shape``: B aligned to A over start point and warp
-   (``reparam.align`` on the raw curves, the warp smoothed: ``WARP_SMOOTHING``), then
+   (``reparam.align`` on the raw curves, the warp smoothed: ``warp_smoothing``), then
    the closed geodesic.  The details are mixed linearly, (1 - s) d_A + s d_B (B's at its
    aligned times), and so is the band above the split of the geodesic's movement itself
-   (:func:`blend_curve`).  ``linear``
+   (:func:`blend_curve`).  Method ``linear``
    (the baseline): the curves themselves are mixed, (1 - s) c_A + s c_B, at equal normalized
    time.
 4. **Back to a motion.**  The blend point is inverted with the interpolated length and start
@@ -35,7 +35,7 @@ A closed or shape blend is a loop: its frames are one cycle and frame F would re
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -47,38 +47,52 @@ from mocapgeo.body.kinematics import GROUND
 from mocapgeo.body.model import Motion, Skeleton
 
 SPACES = ("open", "closed", "shape")
-#: root height enters the curve as height / (skeleton height * this) radians
-HEIGHT_PER_RADIAN = 1.0
-#: path segments of the closed geodesic when the asked s values need no finer grid
-DEFAULT_PATH_SEGMENTS = 16
-#: finest path grid chosen so that every asked s falls on a path point
-MAX_PATH_SEGMENTS = 64
+#: how the two curves are joined: along the geometry of ``space``, mixed linearly at equal
+#: normalized time (the baseline), or mixed linearly at the shape-space aligned times with
+#: the geodesic blend's clock (a registration-curve blend, for comparison; 'linear' outside
+#: shape space)
+METHODS = ("geodesic", "linear", "linear-aligned")
 #: resampling of curves between grids ('cubic' spline; periodic for loops)
 RESAMPLE_KIND = "cubic"
 #: gait cycles per loop clip for closed and shape blends, unless matched
 CYCLES = 1
-#: (cycles of A, cycles of B) tried when matching cycle counts
-CYCLE_PAIRS = ((1, 1), (1, 2), (2, 1))
-#: grid of the motion-space distance that decides the cycle counts
-MATCH_SAMPLES = 100
-#: standard deviation (periods) of the Gaussian that smooths an alignment warp (of B in a
-#: blend, of each input in a mean), which also sets the clock: A plays at speed 1 / c' and B
-#: at phi' / c', so every wiggle of phi' is jerk in both; at 0.03 periods walk/run warps have
-#: phi' from 0.16 to 2.1 and the s = 0.5 clock gives A and B 1.2-2.0x the dimensionless jerk
-#: they have at their own pace, at 0.08 phi' from 0.56 to 1.4 and at most 1.06x, the feet
-#: still skating less than the linear blend's on every pair (bench/experiments/blend_clock.py;
-#: bench/mean.py: the shape-space means skate 4-7 % less than at 0.03, same jerk)
-WARP_SMOOTHING = 0.08
-#: standard deviation (seconds) of the low-pass that splits each curve into the movement the
-#: geometry sees and its detail (capture noise), which is mixed linearly (0: no split);
-#: 1/60 s has half power at 8 Hz, the usual cut-off for human movement
-DETAIL_SMOOTHING_S = 1.0 / 60.0
 #: a narrower low-pass (samples) is the identity (and too narrow for scipy's kernel)
 MIN_DETAIL_SIGMA = 1e-3
-#: the foot fit fades out over this much of s next to s = 0 and s = 1
-FIT_RAMP = 0.1
 #: fewest frames of a clip
 MIN_FRAMES = 4
+
+
+@dataclass(frozen=True)
+class BlendOptions:
+    """Settings of a blend (and of a mean, :mod:`mocapgeo.blending.mean`).
+
+    warp_smoothing: standard deviation (periods) of the periodic Gaussian that smooths the
+    shape-space alignment warp of B to A (of each input to the mean in a mean;
+    :func:`smooth_warp`; 0: the raw DP warp).  The warp also sets the clock: A plays at speed
+    1 / c' and B at phi' / c', so every wiggle of phi' is jerk in both (measured:
+    docs/results/blend.md);
+    detail_smoothing_s: standard deviation (seconds) of the Gaussian low-pass that splits
+    each curve into the movement the geometry sees and its detail (capture noise), which is
+    mixed linearly (0: no split; 1/60 s has half power at 8 Hz, the usual cut-off for human
+    movement);
+    height_per_radian: the root height enters the curve as height / (skeleton height x this)
+    radians;
+    path_segments: segments K of the closed geodesic's path when the asked s values need no
+    finer grid; max_path_segments: the finest path grid tried so that every asked s falls on
+    a path point;
+    cycle_pairs: (cycles of A, cycles of B) tried when matching cycle counts;
+    match_samples: curve samples of the shape-space distance that decides the cycle counts;
+    fit_ramp: the foot fit fades out over this much of s next to s = 0 and s = 1.
+    """
+
+    warp_smoothing: float = 0.08
+    detail_smoothing_s: float = 1.0 / 60.0
+    height_per_radian: float = 1.0
+    path_segments: int = 16
+    max_path_segments: int = 64
+    cycle_pairs: tuple[tuple[int, int], ...] = ((1, 1), (1, 2), (2, 1))
+    match_samples: int = 100
+    fit_ramp: float = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,7 +102,9 @@ class Clip:
     motion: the source take; start, stop: frames [start, stop) used; closed: a loop window;
     curve: (F, n) curve points (radians; see module docstring); root: the root track
     (F + 1 samples when closed) or None when the root has no 3 + 3 channels to split;
-    extra: (F, k) values of the ``extra_columns``, mixed linearly (file units).
+    extra: (F, k) values of the ``extra_columns``, mixed linearly (file units);
+    height_scale: length units of root height per curve radian (its last column, when
+    rooted).
     """
 
     motion: Motion
@@ -98,6 +114,7 @@ class Clip:
     curve: np.ndarray
     root: rootblend.RootTrack | None
     extra: np.ndarray
+    height_scale: float = 1.0
 
     @property
     def n_frames(self) -> int:
@@ -120,14 +137,6 @@ class Layout:
     rooted: bool
 
 
-@dataclass(frozen=True, eq=False)
-class BlendResult:
-    """Blended motions (one per s) and a JSON-ready report (alignment, geodesic, per blend)."""
-
-    motions: list[Motion]
-    report: dict = field(default_factory=dict)
-
-
 # -- clips -----------------------------------------------------------------------------------
 
 def layout(skeleton: Skeleton, rooted: bool) -> Layout:
@@ -141,8 +150,8 @@ def layout(skeleton: Skeleton, rooted: bool) -> Layout:
     return Layout(angles, extra, rooted)
 
 
-def make_clip(motion: Motion, start: int = 0, stop: int | None = None, closed: bool = False
-              ) -> Clip:
+def make_clip(motion: Motion, start: int = 0, stop: int | None = None, *, closed: bool = False,
+              options: BlendOptions = BlendOptions()) -> Clip:
     """The :class:`Clip` of frames [start, stop) of ``motion`` (a loop window if ``closed``)."""
     stop = motion.n_frames if stop is None else int(stop)
     start = int(start)
@@ -156,6 +165,7 @@ def make_clip(motion: Motion, start: int = 0, stop: int | None = None, closed: b
         np.zeros((len(frames), 0))
     parts = [angles]
     track = None
+    scale = body_height(motion.skeleton) * options.height_per_radian
     if rooted:
         if closed and stop < motion.n_frames:
             track = rootblend.split_root(motion, np.arange(start, stop + 1), closed=True)
@@ -163,11 +173,10 @@ def make_clip(motion: Motion, start: int = 0, stop: int | None = None, closed: b
             track = rootblend.split_root(motion, frames, closed=False)
             if closed:
                 track = _extend_cycle(track)
-        scale = body_height(motion.skeleton) * HEIGHT_PER_RADIAN
         parts += [track.tilt[:len(frames)], track.height[:len(frames), None] / scale]
     curve = np.hstack(parts)
     extra = motion.frames[np.ix_(frames, lay.extra_columns)]
-    return Clip(motion, start, stop, closed, curve, track, extra)
+    return Clip(motion, start, stop, closed, curve, track, extra, scale)
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,7 +202,7 @@ class Cycle:
         return self.window.n_frames * self.repeats
 
 
-def find_cycle(motion: Motion, start: int | None = None, end: int | None = None,
+def find_cycle(motion: Motion, start: int | None = None, end: int | None = None, *,
                cycles: int | None = CYCLES) -> Cycle | None:
     """The take as a loop of ``cycles`` gait cycles (loop helper's window search and loopify).
 
@@ -210,7 +219,7 @@ def find_cycle(motion: Motion, start: int | None = None, end: int | None = None,
         if start is not None and end is not None:
             raise
         if cycles is not None and cycles > 1:
-            one = find_cycle(motion, start, end, 1)
+            one = find_cycle(motion, start, end, cycles=1)
             return None if one is None else repeat_cycle(one, cycles)
         return None
     frames = res.motion.frames
@@ -298,14 +307,15 @@ def check_layouts(a: Motion, b: Motion) -> None:
 
 # -- geometry --------------------------------------------------------------------------------
 
-def path_segments(s_values) -> int:
-    """Path segments K of the closed geodesic: s * K whole for every s if K <= MAX allows."""
-    k = DEFAULT_PATH_SEGMENTS
-    while k <= MAX_PATH_SEGMENTS:
+def path_segments(s_values, options: BlendOptions = BlendOptions()) -> int:
+    """Path segments K of the closed geodesic: s * K whole for every s if K <= the options'
+    ``max_path_segments`` allows, else ``path_segments``."""
+    k = options.path_segments
+    while k <= options.max_path_segments:
         if all(abs(s * k - round(s * k)) < 1e-9 for s in s_values):
             return k
-        k += DEFAULT_PATH_SEGMENTS // 2
-    return DEFAULT_PATH_SEGMENTS
+        k += options.path_segments // 2
+    return options.path_segments
 
 
 def point_on_path(path: np.ndarray, s: float, closed: bool) -> np.ndarray:
@@ -391,18 +401,19 @@ class Geometry:
         return self.shift + np.interp(u, grid, self.phi)
 
 
-def geometry(a: Clip, b: Clip, space: str, m: int, s_values, linear: bool | str = False
-             ) -> Geometry:
+def geometry(a: Clip, b: Clip, space: str, m: int, s_values, *, method: str = "geodesic",
+             options: BlendOptions = BlendOptions()) -> Geometry:
     """Curves of clips a and b on m segments, aligned and joined as ``space`` asks.
 
-    linear: False (geodesic), True (plain linear mix, no alignment) or 'aligned' (linear mix
-    of A and B read at its shape-space aligned times, with the same clock as a geodesic
-    blend: a registration-curve blend, for comparison)."""
+    method: one of :data:`METHODS`: 'geodesic', 'linear' (plain linear mix, no alignment) or
+    'linear-aligned' (linear mix of A and B read at its shape-space aligned times, with the
+    same clock as a geodesic blend: a registration-curve blend, for comparison)."""
     from mocapgeo.manifold import closed as cc
     from mocapgeo.manifold import geodesic, reparam, sphere
 
-    if space not in SPACES:
-        raise ValueError(f"space must be one of {SPACES}, not {space!r}")
+    _check_choice("space", space, SPACES)
+    _check_choice("method", method, METHODS)
+    linear = method != "geodesic"
     closed = space != "open"
     ca = resample_clip(a, m)
     n_angles = ca.shape[1] - (1 if a.root is not None else 0)   # all but the height column
@@ -411,13 +422,14 @@ def geometry(a: Clip, b: Clip, space: str, m: int, s_values, linear: bool | str 
     shift = 0.0
     info: dict = {"space": space, "samples": m}
     zero = np.zeros_like(ca)
-    if linear and not (linear == "aligned" and space == "shape"):
+    if linear and not (method == "linear-aligned" and space == "shape"):
         info["method"] = "linear"
         sa, sb = clip_srv(ca, closed, a), clip_srv(cb, closed, b)
         return Geometry(ca, cb, sa, sb, zero, zero, closed, shift, phi, None, _rms(ca, cb),
                         info)
-    smooth_a, detail_a = split_detail(ca, closed, DETAIL_SMOOTHING_S * m / a.duration)
-    smooth_b, detail_b = split_detail(cb, closed, DETAIL_SMOOTHING_S * m / b.duration)
+    smoothing = options.detail_smoothing_s
+    smooth_a, detail_a = split_detail(ca, closed, smoothing * m / a.duration)
+    smooth_b, detail_b = split_detail(cb, closed, smoothing * m / b.duration)
     sa = clip_srv(smooth_a, closed, a)
     sb = clip_srv(smooth_b, closed, b)
     qa, qb = sa.q, sb.q
@@ -430,7 +442,8 @@ def geometry(a: Clip, b: Clip, space: str, m: int, s_values, linear: bool | str 
         # ground) fix the gait phase; aligning the smooth parts moves 16_31 / 16_55 by 0.07
         # periods and doubles the foot skating of its s = 0.5 blend
         phi, shift, d_dp = smooth_alignment(cc.project(clip_srv(ca, True, a).q),
-                                            cc.project(clip_srv(cb, True, b).q))
+                                            cc.project(clip_srv(cb, True, b).q),
+                                            warp_smoothing=options.warp_smoothing)
         q_al = cc.project(reparam.warp(qb, phi, closed=True, shift=shift))
         info["alignment"] = {"shift": shift, "distance_before": float(sphere.distance(qa, qb)),
                              "distance_dp": d_dp,
@@ -452,7 +465,7 @@ def geometry(a: Clip, b: Clip, space: str, m: int, s_values, linear: bool | str 
         info["method"] = "slerp"
         return Geometry(ca, cb, sa, sb, detail_a, detail_b, closed, shift, phi, None,
                         float(sphere.distance(qa, qb)), info, (a.duration, b.duration))
-    k = path_segments(s_values)
+    k = path_segments(s_values, options)
     geo = geodesic.path_straighten(qa, qb, closed=True, k=k)
     info["method"] = "path-straightening"
     info["path"] = {"segments": k, "iterations": geo.iterations, "converged": geo.converged,
@@ -487,17 +500,19 @@ def _rms(ca: np.ndarray, cb: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((ca - cb) ** 2, axis=1))))
 
 
-def smooth_alignment(qa: np.ndarray, qb: np.ndarray) -> tuple[np.ndarray, float, float]:
+def smooth_alignment(qa: np.ndarray, qb: np.ndarray, *,
+                     warp_smoothing: float = BlendOptions().warp_smoothing
+                     ) -> tuple[np.ndarray, float, float]:
     """Closed unit SRV qb (M, n) aligned to qa (M, n) as a blend aligns B to A: the start
     shift and warp of ``reparam.align``, the warp smoothed (:func:`smooth_warp`,
-    ``WARP_SMOOTHING``).
+    ``warp_smoothing`` periods).
     Returns (phi (M+1,), shift, distance of the unsmoothed alignment (radians)); the shift
     is lifted to (-0.5, 0.5] periods (the nearer lift keeps B's root times small), so that
     qb's time at qa's t is shift + phi(t)."""
     from mocapgeo.manifold import reparam
 
     al = reparam.align(qa, qb, closed=True)
-    phi, shift = smooth_warp(np.asarray(al.phi), float(al.shift), WARP_SMOOTHING)
+    phi, shift = smooth_warp(np.asarray(al.phi), float(al.shift), warp_smoothing)
     return phi, shift - 1.0 if shift > 0.5 else shift, float(al.distance)
 
 
@@ -533,12 +548,13 @@ def clip_srv(c: np.ndarray, closed: bool, clip: Clip) -> curves.SRVCurve:
 
 # -- back to a motion -------------------------------------------------------------------------
 
-def blend_curve(g: Geometry, s: float, linear: bool | str = False) -> np.ndarray:
+def blend_curve(g: Geometry, s: float, *, method: str = "geodesic",
+                options: BlendOptions = BlendOptions()) -> np.ndarray:
     """The blended curve at s on the common grid ((m+1, n) open, (m, n) closed).
 
     Geodesic blends: the linear mix of the two ends (movement + detail), plus the geodesic
     point's departure from the mix of the movements, low-passed like the split
-    (``DETAIL_SMOOTHING_S`` at the blend's duration).  The SRV map is nonlinear, so the
+    (``options.detail_smoothing_s`` at the blend's duration).  The SRV map is nonlinear, so the
     geodesic between two band-limited movements is not band-limited: where a walk's and a
     run's knee speeds differ it sharpens the knee's swing (16_22 / 16_46 at s = 0.5: the
     lower legs 1.3-1.45x as jerky as the registration linear mix of the same aligned
@@ -549,7 +565,7 @@ def blend_curve(g: Geometry, s: float, linear: bool | str = False) -> np.ndarray
     """
     from mocapgeo.manifold import sphere
 
-    if linear:
+    if method != "geodesic":
         return (1.0 - s) * g.ca + s * g.cb
     if g.path is None:
         q = sphere.slerp(g.srv_a.q, g.srv_b.q, s)
@@ -561,7 +577,7 @@ def blend_curve(g: Geometry, s: float, linear: bool | str = False) -> np.ndarray
     ends = (1.0 - s) * g.srv_a.curve() + s * g.srv_b.curve()
     duration = (1.0 - s) * g.durations[0] + s * g.durations[1]
     m = len(q)
-    sigma = DETAIL_SMOOTHING_S * m / duration if duration > 0 else 0.0
+    sigma = options.detail_smoothing_s * m / duration if duration > 0 else 0.0
     departure, _ = split_detail(smooth - ends, g.closed, sigma)
     return ends + departure + (1.0 - s) * g.detail_a + s * g.detail_b
 
@@ -614,7 +630,7 @@ def assemble(curve_m: np.ndarray, u: np.ndarray, clips: list[Clip], weights,
     report: dict = {}
     if lay.rooted:
         tilt = values[:, n_ang:n_ang + 3]
-        height = values[:, n_ang + 3] * body_height(ref.motion.skeleton) * HEIGHT_PER_RADIAN
+        height = values[:, n_ang + 3] * ref.height_scale
         ue = np.append(u, 1.0) if closed else u   # one period on, for the cycle's drift
         psi, planar = rootblend.blend_root([c.root for c in clips], w,
                                            [t(ue) for t in clip_times])
@@ -641,26 +657,26 @@ def cycle_report(d: np.ndarray, psi0: float, turn: float) -> dict:
 
 # -- the operation ----------------------------------------------------------------------------
 
-def prepare(a: Motion, b: Motion, space: str, windows=None, cycles=None
-            ) -> tuple[Clip, Clip, dict]:
+def cut_clips(a: Motion, b: Motion, space: str, *, windows=None, cycles=None,
+              options: BlendOptions = BlendOptions()) -> tuple[Clip, Clip, dict]:
     """The two clips a blend works on, and a report of how they were cut.
 
     open: the whole takes, or frames [start, stop) of ``windows`` ((start, stop) or None per
     input).  closed / shape: each take cut to whole gait cycles and made a C1 loop by loopify
     (its window search, or the window given: stop = the frame the loop returns to).
-    cycles: (k_a, k_b) cycles per loop, or None to choose among ``CYCLE_PAIRS`` the pair whose
-    loops are nearest in motion space (:func:`matched_cycles`).
+    cycles: (k_a, k_b) cycles per loop, or None to choose among ``options.cycle_pairs`` the
+    pair whose loops are nearest in motion space (:func:`matched_cycles`).
     """
-    if space not in SPACES:
-        raise ValueError(f"space must be one of {SPACES}, not {space!r}")
+    _check_choice("space", space, SPACES)
     check_layouts(a, b)
     wins = windows or (None, None)
     if space == "open":
-        clips = [make_clip(mo, *(win or (0, mo.n_frames))) for mo, win in zip((a, b), wins)]
+        clips = [make_clip(mo, *(win or (0, mo.n_frames)), options=options)
+                 for mo, win in zip((a, b), wins)]
         _check_roots(clips, b)
         return clips[0], clips[1], {}
     if cycles is None and not any(wins):
-        cyc_a, cyc_b, tried = matched_cycles(a, b)
+        cyc_a, cyc_b, tried = matched_cycles(a, b, options=options)
     else:
         ka, kb = cycles or (CYCLES, CYCLES)
         cyc_a = find_cycle(a, *(wins[0] or (None, None)), cycles=ka)
@@ -670,12 +686,13 @@ def prepare(a: Motion, b: Motion, space: str, windows=None, cycles=None
     for key, mo, cyc in (("a", a, cyc_a), ("b", b, cyc_b)):
         if cyc is None:
             raise MocapError(f"no gait cycle found, so no loop to blend in {space!r} space "
-                             "(use --space open, or give the loop window)", mo.source or None)
-        clips.append(make_clip(cyc.loop, 0, cyc.n_frames, closed=True))
+                             "(blend in space 'open', or give the loop window)",
+                             mo.source or None)
+        clips.append(make_clip(cyc.loop, 0, cyc.n_frames, closed=True, options=options))
         w = cyc.window
         cut[key] = {"window": [int(w.start), int(w.end)], "cycles": cyc.cycles,
-                    "repeats": cyc.repeats, "loop_seam": cyc.report.get("after"),
-                    "loop_change": cyc.report.get("change")}
+                    "repeats": cyc.repeats, "loop_seam": cyc.report.after,
+                    "loop_change": cyc.report.change}
     if tried:
         cut["cycle_pairs_tried"] = tried
     _check_roots(clips, b)
@@ -688,11 +705,12 @@ def _check_roots(clips: list[Clip], b: Motion) -> None:
                          " channels", b.source or None)
 
 
-def matched_cycles(a: Motion, b: Motion, pairs=CYCLE_PAIRS, cache: dict | None = None
+def matched_cycles(a: Motion, b: Motion, *, cache: dict | None = None,
+                   options: BlendOptions = BlendOptions()
                    ) -> tuple[Cycle | None, Cycle | None, dict]:
     """Loops of a and b with matching cycle counts: of the pairs (k_a, k_b) in
-    ``pairs`` that both takes hold, the one with the smallest shape-space distance between
-    the loops (on a coarse grid of ``MATCH_SAMPLES``).  cache: a dict kept between calls
+    ``options.cycle_pairs`` that both takes hold, the one with the smallest shape-space
+    distance between the loops (on a coarse grid of ``options.match_samples``).  cache: a dict kept between calls
     (keys (motion id, cycles)) so that a take shared by several calls is looped once.
 
     A detected period is sometimes two gait cycles (a veering walk) and sometimes one: one
@@ -710,13 +728,13 @@ def matched_cycles(a: Motion, b: Motion, pairs=CYCLE_PAIRS, cache: dict | None =
         return cache[id(mo), k]
 
     best, tried = None, {}
-    for ka, kb in pairs:
+    for ka, kb in options.cycle_pairs:
         ca, cb = cyc(a, ka), cyc(b, kb)
         if ca is None or cb is None:
             continue
-        clip_a = make_clip(ca.loop, 0, ca.n_frames, closed=True)
-        clip_b = make_clip(cb.loop, 0, cb.n_frames, closed=True)
-        m = min(MATCH_SAMPLES, clip_a.n_frames)
+        clip_a = make_clip(ca.loop, 0, ca.n_frames, closed=True, options=options)
+        clip_b = make_clip(cb.loop, 0, cb.n_frames, closed=True, options=options)
+        m = min(options.match_samples, clip_a.n_frames)
         qa = cc.project(clip_srv(resample_clip(clip_a, m), True, clip_a).q)
         cbm = resample_clip(clip_b, m)
         n_angles = cbm.shape[1] - (1 if clip_b.root is not None else 0)
@@ -730,41 +748,46 @@ def matched_cycles(a: Motion, b: Motion, pairs=CYCLE_PAIRS, cache: dict | None =
     return best[1], best[2], tried
 
 
-def blend(a: Motion, b: Motion, s_values, space: str = "open", linear: bool | str = False,
+def blend(a: Motion, b: Motion, s_values, *, space: str = "open", method: str = "geodesic",
           samples: int | None = None, frame_time: float | None = None,
           skeleton: Skeleton | None = None, windows=None, fit_feet: bool | None = None,
-          cycles=None) -> BlendResult:
+          cycles=None, options: BlendOptions = BlendOptions()) -> BlendResult:
     """Blends of motions a and b at each s of ``s_values`` (s = 0: a, s = 1: b).
 
-    space: 'open', 'closed' or 'shape' (see the module docstring; clips by :func:`prepare`);
-    linear: the plain linear mix of the curves at equal normalized time (the baseline), on
-    the same clips; samples: segments M of the common grid (default: A's clip's own);
-    frame_time: seconds per output frame (default A's); skeleton: the skeleton written
-    (default A's; same layout); fit_feet: correct the root path of blends strictly between
+    space: 'open', 'closed' or 'shape' (see the module docstring; clips by :func:`cut_clips`);
+    method: 'geodesic', or a baseline of :data:`METHODS` on the same clips ('linear': the
+    plain linear mix of the curves at equal normalized time); samples: segments M of the
+    common grid (default: A's clip's own); frame_time: seconds per output frame (default
+    A's); skeleton: the skeleton written (default A's; same layout); windows: (start, stop)
+    frames or None per input; fit_feet: correct the root path of blends strictly between
     the inputs so that feet on the ground do not slide (:func:`rootblend.fit_to_feet`);
-    default: yes for geodesic blends, no for the linear baseline (kept plain); cycles:
-    (k_a, k_b) gait cycles per loop (default: matched, see :func:`prepare`).
+    default: yes for geodesic blends, no for the baselines (kept plain); cycles: (k_a, k_b)
+    gait cycles per loop (default: matched, see :func:`cut_clips`); options: the settings.
     """
-    clip_a, clip_b, cut = prepare(a, b, space, windows, cycles)
-    res = blend_clips(clip_a, clip_b, s_values, space, linear, samples, frame_time, skeleton,
-                      fit_feet)
-    res.report["cut"] = cut
-    return res
+    clip_a, clip_b, cut = cut_clips(a, b, space, windows=windows, cycles=cycles,
+                                    options=options)
+    res = blend_clips(clip_a, clip_b, s_values, space=space, method=method, samples=samples,
+                      frame_time=frame_time, skeleton=skeleton, fit_feet=fit_feet,
+                      options=options)
+    return BlendResult(res.motions, replace(res.report, cut=cut))
 
 
-def fit_strength(s: float) -> float:
+def fit_strength(s: float, options: BlendOptions = BlendOptions()) -> float:
     """How much of the foot fit a blend at s gets: 1 inside, fading linearly to 0 over
-    ``FIT_RAMP`` at both ends, so that s = 0 and 1 stay the inputs and s -> 0 is continuous."""
-    return float(np.clip(min(s, 1.0 - s) / FIT_RAMP, 0.0, 1.0))
+    ``options.fit_ramp`` at both ends, so that s = 0 and 1 stay the inputs and s -> 0 is
+    continuous."""
+    return float(np.clip(min(s, 1.0 - s) / options.fit_ramp, 0.0, 1.0))
 
 
-def blend_clips(clip_a: Clip, clip_b: Clip, s_values, space: str = "open",
-                linear: bool | str = False, samples: int | None = None,
+def blend_clips(clip_a: Clip, clip_b: Clip, s_values, *, space: str = "open",
+                method: str = "geodesic", samples: int | None = None,
                 frame_time: float | None = None, skeleton: Skeleton | None = None,
-                fit_feet: bool | None = None) -> BlendResult:
-    """:func:`blend` on prepared clips (see there)."""
+                fit_feet: bool | None = None, options: BlendOptions = BlendOptions()
+                ) -> BlendResult:
+    """:func:`blend` on clips cut by :func:`cut_clips` (see there)."""
+    _check_choice("method", method, METHODS)
     if fit_feet is None:
-        fit_feet = not linear
+        fit_feet = method == "geodesic"
     a = clip_a.motion
     out_skel = a.skeleton if skeleton is None else skeleton
     if not a.skeleton.same_layout(out_skel):
@@ -775,16 +798,16 @@ def blend_clips(clip_a: Clip, clip_b: Clip, s_values, space: str = "open",
     if m < MIN_FRAMES:
         raise MocapError(f"too few samples ({m}) for a blend; at least {MIN_FRAMES}")
     s_list = [float(s) for s in s_values]
-    g = geometry(clip_a, clip_b, space, m, s_list, linear)
+    g = geometry(clip_a, clip_b, space, m, s_list, method=method, options=options)
     ft = a.frame_time if frame_time is None else float(frame_time)
     motions, blends = [], []
     for s in s_list:
-        c = blend_curve(g, s, linear)
+        c = blend_curve(g, s, method=method, options=options)
         duration = (1.0 - s) * clip_a.duration + s * clip_b.duration
         n = output_frames(duration, ft, closed)
         name = f"{_stem(a)}_{_stem(clip_b.motion)}_s{s:.2f}"
         mo, root = to_motion(c, g, clip_a, clip_b, (1.0 - s, s), ft, out_skel, n, name)
-        strength = fit_strength(s) if fit_feet and clip_a.root is not None else 0.0
+        strength = fit_strength(s, options) if fit_feet and clip_a.root is not None else 0.0
         if strength > 0.0:
             fitted = rootblend.fit_to_feet(mo, strength)
             _, pos_cols = rootblend.root_columns(mo)
@@ -797,13 +820,74 @@ def blend_clips(clip_a: Clip, clip_b: Clip, s_values, space: str = "open",
             root["root_fit_shift"] = float(np.hypot(*shift))
             mo = fitted
         motions.append(mo)
-        entry = {"s": s, "frames": n, "duration": n * ft if closed else (n - 1) * ft,
-                 "distance_from_a": s * g.length}
-        entry.update(root)
-        blends.append(entry)
-    report = {"a": _clip_report(clip_a), "b": _clip_report(clip_b), "linear": linear,
-              "geometry": g.info, "length": g.length, "frame_time": ft, "blends": blends}
+        blends.append(BlendEntry(s, n, n * ft if closed else (n - 1) * ft, s * g.length, root))
+    report = BlendReport(_clip_report(clip_a), _clip_report(clip_b), method, g.info, g.length,
+                         ft, blends)
     return BlendResult(motions, report)
+
+
+@dataclass(frozen=True)
+class BlendEntry:
+    """One blend of a :class:`BlendReport`: its ``s``, output ``frames`` and ``duration``
+    (seconds), ``distance_from_a`` (s x the geometry's length, radians) and ``root``: for a
+    loop, the per-cycle drift of :func:`cycle_report` (and ``root_fit_shift``, the foot
+    fit's travel over the loop, length units), else empty or the fit shift only."""
+
+    s: float
+    frames: int
+    duration: float
+    distance_from_a: float
+    root: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict: the fields, ``root``'s items at the top level."""
+        out = {"s": self.s, "frames": self.frames, "duration": self.duration,
+               "distance_from_a": self.distance_from_a}
+        out.update(self.root)
+        return out
+
+
+@dataclass(frozen=True)
+class BlendReport:
+    """How a blend was made.
+
+    a, b: the clips used (source, start, stop, frames, closed, duration in seconds); method:
+    one of :data:`METHODS`; geometry: the alignment and geodesic details of :func:`geometry`
+    (space, samples, method, convergence); length: the geometry's length (radians; the RMS
+    pose distance for the linear methods); frame_time: seconds per output frame; blends: one
+    :class:`BlendEntry` per s; cut: how :func:`cut_clips` cut the takes into loops (empty for
+    open clips and for :func:`blend_clips`).
+    """
+
+    a: dict
+    b: dict
+    method: str
+    geometry: dict
+    length: float
+    frame_time: float
+    blends: list[BlendEntry]
+    cut: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict; the method as the key ``linear``: false (geodesic), true (linear)
+        or "aligned" (linear-aligned)."""
+        linear = {"geodesic": False, "linear": True, "linear-aligned": "aligned"}[self.method]
+        return {"a": self.a, "b": self.b, "linear": linear, "geometry": self.geometry,
+                "length": self.length, "frame_time": self.frame_time,
+                "blends": [e.to_dict() for e in self.blends], "cut": self.cut}
+
+
+@dataclass(frozen=True, eq=False)
+class BlendResult:
+    """Blended motions (one per s) and how they were made."""
+
+    motions: list[Motion]
+    report: BlendReport
+
+
+def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {choices}, not {value!r}")
 
 
 def _stem(m: Motion) -> str:

@@ -207,13 +207,15 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
                _window(window_b, b.fps, "window-b", b_path))
     skel = _skeleton(skeleton_choice, a, b)
     s_run = s_list + ([0.0, 1.0] if plot_path or html_path else [])
-    res = run_blend(a, b, s_run, space=chosen, linear=linear, samples=samples,
-                    frame_time=None if fps is None else 1.0 / fps, skeleton=skel,
-                    windows=windows, fit_feet=False if no_foot_fit else None, cycles=cycles)
+    res = run_blend(a, b, s_run, space=chosen, method="linear" if linear else "geodesic",
+                    samples=samples, frame_time=None if fps is None else 1.0 / fps,
+                    skeleton=skel, windows=windows, fit_feet=False if no_foot_fit else None,
+                    cycles=cycles)
+    report = res.report.to_dict()
     ends = res.motions[len(s_list):]
     res.motions[len(s_list):] = []
-    res.report["blends"][len(s_list):] = []
-    for mo, dst, f, entry in zip(res.motions, dsts, fmts, res.report["blends"]):
+    report["blends"][len(s_list):] = []
+    for mo, dst, f, entry in zip(res.motions, dsts, fmts, report["blends"]):
         save(mo, dst, f)
         entry["output"] = dst
         what = "RMS pose distance" if linear else "geodesic distance"
@@ -223,21 +225,21 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
         rep.note(f"s = {_s_text(entry['s'])}: {entry['frames']} frames, "
                  f"{entry['duration']:.3f} s{drift}, {what} from A "
                  f"{entry['distance_from_a']:.4f} -> {dst}")
-    geo = res.report["geometry"]
+    geo = report["geometry"]
     rep.note(f"{a_path} -> {b_path}: {chosen} space, {geo.get('method')}, "
-             f"length {res.report['length']:.4f}")
-    cut = res.report.get("cut", {})
+             f"length {report['length']:.4f}")
+    cut = report.get("cut", {})
     if "a" in cut:
         rep.detail("loops: " + ", ".join(_loop_text(k, cut[k.lower()]) for k in "AB"))
     if "alignment" in geo:
         al = geo["alignment"]
         rep.detail(f"alignment: start shift {al['shift']:+.3f} periods, distance "
                    f"{al['distance_before']:.4f} -> {al['distance_after']:.4f}")
-    res.report["space"] = chosen
+    report["space"] = chosen
     if report_path:
         from mocapgeo.io.atomic import write_text
 
-        write_text(report_path, _json(res.report))
+        write_text(report_path, _json(report))
     if plot_path:
         from mocapgeo.plot.blend import plot_blend
 
@@ -301,9 +303,10 @@ def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, li
         rep.detail(f"space: {chosen}")
     res = mean_motion(motions, weights or None, space=chosen, samples=samples,
                       frame_time=None if fps is None else 1.0 / fps,
-                      fit_feet=not (no_foot_fit or linear), linear=linear)
+                      fit_feet=not (no_foot_fit or linear),
+                      method="linear" if linear else "karcher")
     save(res.motion, output, f)
-    r = res.report
+    r = res.report.to_dict()
     what = f"{chosen} space{', linear' if linear else ''}"
     rep.note(f"mean of {len(paths)} motion{'s' if len(paths) != 1 else ''} ({what}): "
              f"{r['iterations']} iterations, "

@@ -93,7 +93,7 @@ def process(src: str, opts: dict) -> dict:
         label = "stdin" if src == "-" else os.path.splitext(os.path.basename(src))[0]
         write(loop_page(motion, result, label), opts["html"])
     save(result.motion, dst, fmt)     # last: a plot or page that fails leaves no loop behind
-    return dict(result.report, output=dst)
+    return dict(result.report.to_dict(), output=dst)
 
 
 def _process_entry(args):

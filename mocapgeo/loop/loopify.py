@@ -6,7 +6,7 @@ Pipeline for a window of frames i..j (frame j would repeat frame i, M = j - i se
    horizontal track's periodic rest and the (turned-back) root rotation stay;
 2. the curve c (M + 1, n): every rotation channel in radians (unwrapped), plus the root height,
    the periodic horizontal track and any other position channel divided by
-   ``LENGTH_PER_RADIAN`` skeleton heights (so 1 rad of a joint weighs like half a body height
+   ``length_per_radian`` skeleton heights (so 1 rad of a joint weighs like half a body height
    of travel);
 3. its SRV q (M, n), normalized; the velocity jump across the seam (q_0 against q_{M-1}, which
    closure alone leaves, the paper's eq. 14) is spread over a raised-cosine ramp of 2L frames
@@ -18,12 +18,14 @@ Pipeline for a window of frames i..j (frame j would repeat frame i, M = j - i se
    last frames);
 5. the new angles and root are written back; the drift is put back unless ``in_place``.
 
+Settings: :class:`LoopOptions`.
+
 The result holds M frames: played in a loop, frame 0 follows frame M - 1.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -32,28 +34,67 @@ from mocapgeo.manifold import closed
 from mocapgeo.manifold.curves import normalize, srv, srv_inverse
 from mocapgeo.loop import rootmotion
 from mocapgeo.loop import seam
-from mocapgeo.loop.window import Window, find_window, pose_features
+from mocapgeo.loop.window import Window, WindowOptions, find_window, pose_features
 from mocapgeo.body.kinematics import GROUND, point_names, skeleton_height, world_positions
 from mocapgeo.body.model import Motion
 
-#: length channels join the curve at this many skeleton heights per radian
-LENGTH_PER_RADIAN = 0.5
-#: the seam ramp may add at most this fraction of the median frame-to-frame SRV change
-RAMP_SLOPE = 0.5
-#: shortest half-width of the seam ramp (frames)
-MIN_RAMP = 2
-#: longest half-width of the seam ramp, as a fraction of the window
-MAX_RAMP_FRACTION = 0.25
 #: ways to choose the start point of the inverse
 ANCHORS = ("midrange", "start")
+
+
+@dataclass(frozen=True)
+class LoopOptions:
+    """Settings of loopify.
+
+    length_per_radian: length channels join the curve at this many skeleton heights per
+    radian; ramp_slope: the seam ramp may add at most this fraction of the median
+    frame-to-frame SRV change; min_ramp: shortest half-width of the seam ramp (frames);
+    max_ramp_fraction: longest half-width of the seam ramp, as a fraction of the window;
+    window: the loop-window search (:class:`~mocapgeo.loop.window.WindowOptions`).
+    """
+
+    length_per_radian: float = 0.5
+    ramp_slope: float = 0.5
+    min_ramp: int = 2
+    max_ramp_fraction: float = 0.25
+    window: WindowOptions = WindowOptions()
+
+
+@dataclass(frozen=True)
+class LoopReport:
+    """How a loop was made and how its seam compares with the window's (:func:`build_report`).
+
+    source, frames, fps: the input take; the other fields are JSON-ready dicts: window (start,
+    end, frames, seconds, chosen, cycles, period_s, seam_cost); method (projection_iterations,
+    closure_residual, seam_ramp_frames, in_place); before, after (seam summary: pose gap,
+    velocity gap, jerks, world gap and step ratio); change (RMS and largest angle changes);
+    root (per-cycle displacement, distance, speed, turn); channels (per rotation channel);
+    joints (per world point).  Angles in degrees, velocity gaps in degrees per second, world
+    distances in file length units.
+    """
+
+    source: str | None
+    frames: int
+    fps: float | None
+    window: dict
+    method: dict
+    before: dict
+    after: dict
+    change: dict
+    root: dict
+    channels: dict
+    joints: dict
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict, one key per field in field order."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 @dataclass(frozen=True, eq=False)
 class LoopResult:
     """A loop and how it was made.
 
-    motion: the loop (M frames); window: the frames used; report: JSON-ready dict (see
-    :func:`build_report`); before / after: (M + 1, k) / (M + 1, k) rotation channels in radians
+    motion: the loop (M frames); window: the frames used; report: :class:`LoopReport`; before / after: (M + 1, k) / (M + 1, k) rotation channels in radians
     of the original window and of the loop (its last row = the closing end, = row 0);
     columns: the rotation columns of ``before``/``after``; ramp: seam-ramp half-width (frames);
     curve_before / curve_after: the whole curves (M + 1, n); source_frames: the window's
@@ -63,7 +104,7 @@ class LoopResult:
 
     motion: Motion
     window: Window
-    report: dict
+    report: LoopReport | None
     before: np.ndarray
     after: np.ndarray
     columns: np.ndarray
@@ -88,14 +129,16 @@ def in_place_motions(motion: Motion, result: LoopResult) -> tuple[Motion, Motion
                  for c in (result.curve_before, result.curve_after))
 
 
-def seam_ramp(q: np.ndarray, slope: float = RAMP_SLOPE) -> tuple[np.ndarray, int]:
+def seam_ramp(q: np.ndarray, *, options: LoopOptions = LoopOptions()) -> tuple[np.ndarray, int]:
     """Spread the jump J = q_0 - q_{M-1} of an SRV (M, n) on the circle over a smooth ramp.
 
     q'_k = q_k + J (S(u_k) - H(u_k)), u_k the signed distance (frames, +-1/2 at the seam) from
     the seam, S the raised-cosine step from 0 at u = -L to 1 at u = L, H the unit step: the
     jump becomes J sin(pi / 4L) and each frame near the seam gets at most that much more
     change (the whole jump is replaced: on noisy capture the neighbours' steps are no better
-    estimate of the true acceleration than zero).  L is chosen so that this is ``slope`` times the median frame-to-frame change of q.
+    estimate of the true acceleration than zero).  L is chosen so that this is
+    ``options.ramp_slope`` times the median frame-to-frame change of q, within
+    [``min_ramp``, ``max_ramp_fraction`` x M].
     S - H is odd about the seam, so the ramp moves the curve only near the seam.
     Returns (q', L); q is not modified.
     """
@@ -104,11 +147,11 @@ def seam_ramp(q: np.ndarray, slope: float = RAMP_SLOPE) -> tuple[np.ndarray, int
     jump = q[0] - q[-1]
     size = float(np.linalg.norm(jump))
     med = float(np.median(np.linalg.norm(np.diff(q, axis=0), axis=1))) if m > 2 else 0.0
-    max_ramp = max(1, int(m * MAX_RAMP_FRACTION))
+    max_ramp = max(1, int(m * options.max_ramp_fraction))
     if size == 0.0:
         return q.copy(), 0
-    want = np.pi * size / (4.0 * slope * med) if med > 0 else float(max_ramp)
-    half = int(min(max_ramp, max(MIN_RAMP, np.ceil(want))))
+    want = np.pi * size / (4.0 * options.ramp_slope * med) if med > 0 else float(max_ramp)
+    half = int(min(max_ramp, max(options.min_ramp, np.ceil(want))))
     half = min(half, m // 2)
     u = np.arange(half) + 0.5
     step = 0.5 * (1.0 + np.sin(0.5 * np.pi * u / half))  # S(u) for u > 0
@@ -119,13 +162,13 @@ def seam_ramp(q: np.ndarray, slope: float = RAMP_SLOPE) -> tuple[np.ndarray, int
 
 
 def resolve_window(motion: Motion, start: int | None, end: int | None, cycles: int | None,
-                   features=None) -> Window:
+                   features=None, *, options: WindowOptions = WindowOptions()) -> Window:
     """The window asked for: ``start``/``end`` frames if both given, else the best one found."""
     f = motion.n_frames
     if start is None and end is None:
-        return find_window(motion, cycles, features)
+        return find_window(motion, cycles=cycles, features=features, options=options)
     if start is None or end is None:
-        auto = find_window(motion, cycles, features)
+        auto = find_window(motion, cycles=cycles, features=features, options=options)
         length = auto.n_frames
         start = end - length if start is None else start
         end = start + length if end is None else end
@@ -187,29 +230,30 @@ def _frames(template: np.ndarray, curve: np.ndarray, split: rootmotion.RootSplit
     return out
 
 
-def loopify(motion: Motion, start: int | None = None, end: int | None = None,
+def loopify(motion: Motion, *, start: int | None = None, end: int | None = None,
             cycles: int | None = None, in_place: bool = False, smooth_seam: bool = True,
-            anchor: str = "midrange") -> LoopResult:
+            anchor: str = "midrange", options: LoopOptions = LoopOptions()) -> LoopResult:
     """Make ``motion`` loop (see the module docstring). The input is never modified.
 
     start, end: window frames (end = the frame the loop returns to, exclusive); cycles: ask
     the search for this many gait cycles; in_place: leave out the root's travel and turn;
     smooth_seam: the C1 seam ramp (False = the paper's closure only); anchor: 'midrange'
-    or 'start' (keep frame i's pose, as the paper).
+    or 'start' (keep frame i's pose, as the paper); options: the settings.
     """
     if anchor not in ANCHORS:
         raise ValueError(f"anchor must be one of {ANCHORS}, not {anchor!r}")
     sk = motion.skeleton
     height = skeleton_height(sk) or 1.0
-    features = pose_features(motion, height) if (start is None or end is None) else None
-    win = resolve_window(motion, start, end, cycles, features)
+    features = (pose_features(motion, height, options=options.window)
+                if (start is None or end is None) else None)
+    win = resolve_window(motion, start, end, cycles, features, options=options.window)
     window = motion.with_frames(motion.frames[win.start:win.end + 1])
     m = win.n_frames
     split = rootmotion.split_root(window)
     rot = sk.rotation_columns()
     lay = _Layout(rot, np.nonzero(np.isin(rot, split.layout.rotation))[0],
                   _length_columns(motion, split.layout), split.layout.travels,
-                  LENGTH_PER_RADIAN * height)
+                  options.length_per_radian * height)
     x = _curve(window, split, lay)
     try:
         qu, length = normalize(srv(x, closed=False))
@@ -218,7 +262,7 @@ def loopify(motion: Motion, start: int | None = None, end: int | None = None,
                          motion.source or None) from None
     ramp = 0
     if smooth_seam:
-        qu, ramp = seam_ramp(qu)
+        qu, ramp = seam_ramp(qu, options=options)
     qc, info = closed.project(qu, info=True)
     full = srv_inverse(qc * np.sqrt(length), x[0], closed=False)
     if anchor == "midrange":
@@ -228,7 +272,7 @@ def loopify(motion: Motion, start: int | None = None, end: int | None = None,
     looped = motion.with_frames(frames)
     displacement = cycle_displacement(_frames(window.frames, full, split, lay, sk, False), split)
     k = len(rot)
-    result = LoopResult(looped, win, {}, x[:, :k], full[:, :k], rot, ramp, x, full,
+    result = LoopResult(looped, win, None, x[:, :k], full[:, :k], rot, ramp, x, full,
                         window.frames, split, lay, displacement)
     return replace(result, report=build_report(motion, result, info, in_place))
 
@@ -257,8 +301,9 @@ def _num(x: float, digits: int = 6):
     return float(f"{x:.{digits}g}") if np.isfinite(x) else None
 
 
-def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool) -> dict:
-    """Report dict: window, seam before/after (eqs. 10-12), angle changes, root displacement.
+def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool) -> LoopReport:
+    """The :class:`LoopReport`: window, seam before/after (eqs. 10-12), angle changes, root
+    displacement.
 
     Angles in degrees, velocity gaps in degrees per second, world distances in file length
     units; 'jerk_ratio' = velocity change at the seam / median inside the loop; 'step_ratio' =
@@ -294,7 +339,7 @@ def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool)
                 "world_gap_max": _num(w.gap.max()),
                 "world_step_ratio": _num(w.step_ratio)}
 
-    return {
+    return LoopReport(**{
         "source": motion.source,
         "frames": motion.n_frames,
         "fps": _num(motion.fps),
@@ -326,4 +371,4 @@ def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool)
                        "seam_step": [_num(w_before.step[i]), _num(w_after.step[i])],
                        "median_step": _num(w_after.median_step[i])}
                    for i, p in enumerate(points)},
-    }
+    })

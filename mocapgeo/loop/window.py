@@ -2,7 +2,7 @@
 
 Each frame gets a feature vector: world joint positions relative to the root's horizontal
 position and heading (so a walk forward or round a bend looks the same at every cycle), in
-skeleton heights, plus joint-angle velocities (central differences over ``VELOCITY_SPAN_S``),
+skeleton heights, plus joint-angle velocities (central differences over ``velocity_span_s``),
 each group scaled to unit RMS spread.  The seam cost of a window is the squared feature
 distance between frames i and j (poses and velocities agree).
 
@@ -13,8 +13,9 @@ by the world positions, the half-cycle (the other foot forward) does not dip.  W
 then sought at lags near whole multiples of the period, with both seam frames inside the
 steady part of the take (each matched one period away), so the standing start and stop of a
 take do not pair up.  Takes without a clear period (a jump) use any lag of at least
-``MIN_LOOP_S``.  Among the near-best windows, small joint-angle gaps are required and the
-seam goes where the body moves least and most evenly (see :func:`_best_pair`).
+``min_loop_s``.  Among the near-best windows, small joint-angle gaps are required and the
+seam goes where the body moves least and most evenly (see :func:`_best_pair`).  Settings:
+:class:`WindowOptions`.
 """
 
 from __future__ import annotations
@@ -27,37 +28,54 @@ from mocapgeo.errors import MocapError
 from mocapgeo.body.kinematics import GROUND, UP, skeleton_height, world_transforms
 from mocapgeo.body.model import Motion
 
-#: shortest loop window accepted by the automatic search (seconds)
-MIN_LOOP_S = 0.5
-#: longest gait cycle considered when looking for the period (seconds)
-MAX_CYCLE_S = 2.5
-#: the difference function needs at least this much overlap at the longest lag (seconds)
-MIN_OVERLAP_S = 0.2
-#: angle velocities are central differences over +- this span (seconds), not one noisy frame
-VELOCITY_SPAN_S = 1.0 / 30.0
-#: weight of the velocity group against the pose group in the seam cost
-VELOCITY_WEIGHT = 1.0
-#: weight of the joint angles themselves (the gaps the closure must absorb), root excluded
-ANGLE_WEIGHT = 0.5
-#: a period is clear when its dip is below this fraction of the highest difference before it
-PERIODIC_DIP = 0.5
-#: the first dip counts as the period if within this factor of the deepest dip
-FIRST_DIP_FACTOR = 1.5
-#: windows of K cycles may be this fraction of a period longer or shorter than K periods
-LAG_TOLERANCE = 0.2
-#: weight of the steadiness of the seam frames (matched one period away) in the window score
-STEADY_WEIGHT = 1.0
-#: windows whose score is within this fraction of the best compete on the calm of the seam
-SCORE_SLACK = 1.0
-#: weight of the angular acceleration against the speed when choosing the seam
-ACCEL_WEIGHT = 0.3
-#: largest joint-angle gap (radians) a near-best window may have before gaps decide instead
-MAX_ANGLE_GAP = np.deg2rad(16.0)
-#: largest RMS over the joint angles of their gaps (radians) for that choice: the closure's
-#: RMS change is about a third of it
-RMS_ANGLE_GAP = np.deg2rad(5.0)
-#: the full pairwise cost matrix is computed on at most this many frames (then refined)
-MAX_GRID = 1200
+@dataclass(frozen=True)
+class WindowOptions:
+    """Settings of the loop-window search.
+
+    min_loop_s: shortest loop window accepted by the automatic search (seconds);
+    max_cycle_s: longest gait cycle considered when looking for the period (seconds);
+    min_overlap_s: the difference function needs at least this much overlap at the longest
+    lag (seconds);
+    velocity_span_s: angle velocities are central differences over +- this span (seconds),
+    not one noisy frame;
+    velocity_weight: weight of the velocity group against the pose group in the seam cost;
+    angle_weight: weight of the joint angles themselves (the gaps the closure must absorb),
+    root excluded;
+    periodic_dip: a period is clear when its dip is below this fraction of the highest
+    difference before it;
+    first_dip_factor: the first dip counts as the period if within this factor of the
+    deepest dip;
+    lag_tolerance: windows of K cycles may be this fraction of a period longer or shorter
+    than K periods;
+    steady_weight: weight of the steadiness of the seam frames (matched one period away) in
+    the window score;
+    score_slack: windows whose score is within this fraction of the best compete on the calm
+    of the seam;
+    accel_weight: weight of the angular acceleration against the speed when choosing the
+    seam;
+    max_angle_gap: largest joint-angle gap (radians) a near-best window may have before gaps
+    decide instead;
+    rms_angle_gap: largest RMS over the joint angles of their gaps (radians) for that choice
+    (the closure's RMS change is about a third of it);
+    max_grid: the full pairwise cost matrix is computed on at most this many frames (then
+    refined).
+    """
+
+    min_loop_s: float = 0.5
+    max_cycle_s: float = 2.5
+    min_overlap_s: float = 0.2
+    velocity_span_s: float = 1.0 / 30.0
+    velocity_weight: float = 1.0
+    angle_weight: float = 0.5
+    periodic_dip: float = 0.5
+    first_dip_factor: float = 1.5
+    lag_tolerance: float = 0.2
+    steady_weight: float = 1.0
+    score_slack: float = 1.0
+    accel_weight: float = 0.3
+    max_angle_gap: float = float(np.deg2rad(16.0))
+    rms_angle_gap: float = float(np.deg2rad(5.0))
+    max_grid: int = 1200
 
 
 @dataclass(frozen=True)
@@ -129,7 +147,8 @@ class Features:
     accel: np.ndarray
 
 
-def pose_features(motion: Motion, height: float | None = None) -> Features:
+def pose_features(motion: Motion, height: float | None = None, *,
+                  options: WindowOptions = WindowOptions()) -> Features:
     """:class:`Features` of every frame of ``motion``; height: its skeleton height, if known."""
     rots, pos = world_transforms(motion)
     root = pos[:, 0].copy()
@@ -138,7 +157,7 @@ def pose_features(motion: Motion, height: float | None = None) -> Features:
     height = height or skeleton_height(motion.skeleton) or 1.0
     x = rel.reshape(len(rel), -1) / height
     ang = motion.angles()
-    span = max(1, round(VELOCITY_SPAN_S / motion.frame_time))
+    span = max(1, round(options.velocity_span_s / motion.frame_time))
     vel = np.zeros_like(ang)
     if len(ang) > 1:
         padded = np.concatenate([np.repeat(ang[:1], span, 0), ang, np.repeat(ang[-1:], span, 0)])
@@ -150,8 +169,8 @@ def pose_features(motion: Motion, height: float | None = None) -> Features:
         speed[1:] = np.mean(moved, axis=1) / typical
         speed[0] = speed[1]
     joint = np.isin(motion.skeleton.rotation_columns(), motion.skeleton.columns("joint_rotation"))
-    x = np.concatenate([_unit_spread(x), np.sqrt(VELOCITY_WEIGHT) * _unit_spread(vel),
-                        np.sqrt(ANGLE_WEIGHT) * _unit_spread(ang[:, joint])], axis=1)
+    x = np.concatenate([_unit_spread(x), np.sqrt(options.velocity_weight) * _unit_spread(vel),
+                        np.sqrt(options.angle_weight) * _unit_spread(ang[:, joint])], axis=1)
     accel = np.zeros(len(x))
     if len(x) > 2:
         jerk = np.linalg.norm(ang[2:, joint] - 2 * ang[1:-1, joint] + ang[:-2, joint], axis=1)
@@ -181,11 +200,13 @@ def lag_differences(x: np.ndarray, max_lag: int) -> np.ndarray:
     return np.maximum(head + tail - 2.0 * cross, 0.0) / (f - lags)
 
 
-def cycle_period(x: np.ndarray, fps: float) -> float | None:
+def cycle_period(x: np.ndarray, fps: float, *, options: WindowOptions = WindowOptions()
+                 ) -> float | None:
     """Gait-cycle period in frames (sub-frame, parabolic) of features x (F, d), or None."""
     f = len(x)
-    lo = max(2, int(np.floor(MIN_LOOP_S * fps)))
-    hi = min(int(np.ceil(MAX_CYCLE_S * fps)), f - max(2, int(np.ceil(MIN_OVERLAP_S * fps))))
+    lo = max(2, int(np.floor(options.min_loop_s * fps)))
+    hi = min(int(np.ceil(options.max_cycle_s * fps)),
+             f - max(2, int(np.ceil(options.min_overlap_s * fps))))
     if hi <= lo + 2:
         return None
     d = lag_differences(x, hi + 1)
@@ -193,11 +214,11 @@ def cycle_period(x: np.ndarray, fps: float) -> float | None:
     is_min = np.zeros(len(inner), dtype=bool)
     is_min[1:-1] = (inner[1:-1] <= inner[:-2]) & (inner[1:-1] <= inner[2:])
     peak_before = np.maximum.accumulate(d[1:hi + 1])[lo - 1:]
-    is_min &= inner <= PERIODIC_DIP * peak_before
+    is_min &= inner <= options.periodic_dip * peak_before
     if not np.any(is_min):
         return None
     deepest = inner[is_min].min()
-    k = int(np.nonzero(is_min & (inner <= FIRST_DIP_FACTOR * deepest))[0][0]) + lo
+    k = int(np.nonzero(is_min & (inner <= options.first_dip_factor * deepest))[0][0]) + lo
     a, b, c = d[k - 1], d[k], d[k + 1]
     denom = a - 2 * b + c
     return float(k + (0.5 * (a - c) / denom if denom > 0 else 0.0))
@@ -222,49 +243,52 @@ def _steadiness(x: np.ndarray, period: float) -> np.ndarray:
     return out
 
 
-def _allowed(lags: np.ndarray, period: float | None, cycles: int | None, min_lag: int
-             ) -> np.ndarray:
+def _allowed(lags: np.ndarray, period: float | None, cycles: int | None, min_lag: int,
+             lag_tolerance: float) -> np.ndarray:
     """Boolean mask of the lags (any shape) a window may have."""
     ok = lags >= min_lag
     if period is None:
         return ok
     k = np.maximum(np.rint(lags / period), 1)
-    near = np.abs(lags - k * period) <= LAG_TOLERANCE * period
+    near = np.abs(lags - k * period) <= lag_tolerance * period
     if cycles is not None:
         near &= k == cycles
     return ok & near
 
 
-def find_window(motion: Motion, cycles: int | None = None,
-                features: Features | None = None) -> Window:
+def find_window(motion: Motion, *, cycles: int | None = None,
+                features: Features | None = None,
+                options: WindowOptions = WindowOptions()) -> Window:
     """The best loop window of ``motion`` (see the module docstring).
 
     cycles: ask for windows of exactly this many gait cycles (needs a detectable period).
-    features: precomputed :func:`pose_features`, to save the forward kinematics.
+    features: precomputed :func:`pose_features` (with the same options), to save the
+    forward kinematics.
     Raises MocapError if the take is too short for any window.
     """
     fps = motion.fps
-    feats = pose_features(motion) if features is None else features
+    o = options
+    feats = pose_features(motion, options=o) if features is None else features
     x = feats.x
     f = len(x)
-    min_lag = max(2, int(np.ceil(MIN_LOOP_S * fps)))
+    min_lag = max(2, int(np.ceil(o.min_loop_s * fps)))
     if f - 1 < min_lag:
         raise MocapError(f"too short to loop: {f} frames, a loop needs at least "
-                         f"{min_lag + 1} ({MIN_LOOP_S:g} s)", motion.source or None)
-    period = cycle_period(x, fps)
+                         f"{min_lag + 1} ({o.min_loop_s:g} s)", motion.source or None)
+    period = cycle_period(x, fps, options=o)
     if cycles is not None and period is None:
-        raise MocapError("no gait cycle found (the take is not periodic); give --start/--end "
-                         "instead of --cycles", motion.source or None)
-    if cycles is not None and cycles * period * (1 - LAG_TOLERANCE) > f - 1:
+        raise MocapError("no gait cycle found (the take is not periodic); give the window's "
+                         "start and end instead of a cycle count", motion.source or None)
+    if cycles is not None and cycles * period * (1 - o.lag_tolerance) > f - 1:
         raise MocapError(f"too short for {cycles} cycles of {period / fps:.2f} s "
                          f"({f} frames)", motion.source or None)
     steady = (np.zeros(f) if period is None
-              else STEADY_WEIGHT * _steadiness(x, period))
-    stride = int(np.ceil(f / MAX_GRID))
+              else o.steady_weight * _steadiness(x, period))
+    stride = int(np.ceil(f / o.max_grid))
     grid = np.arange(0, f, stride)
     feats = Features(x, feats.speed / (np.median(feats.speed) or 1.0), feats.angles,
                      feats.accel / (np.median(feats.accel) or 1.0))
-    best = _best_pair(feats, grid, steady, period, cycles, min_lag)
+    best = _best_pair(feats, grid, steady, period, cycles, min_lag, o)
     if best is None:
         raise MocapError("no loop window fits (take too short for a whole cycle)",
                          motion.source or None)
@@ -273,39 +297,39 @@ def find_window(motion: Motion, cycles: int | None = None,
         near = np.unique(np.clip(np.concatenate([np.arange(i0 - stride, i0 + stride + 1),
                                                  np.arange(j0 - stride, j0 + stride + 1)]),
                                  0, f - 1))
-        best = _best_pair(feats, near, steady, period, cycles, min_lag) or best
+        best = _best_pair(feats, near, steady, period, cycles, min_lag, o) or best
     i, j = best
     cost = float(np.sum((x[i] - x[j]) ** 2))
     k = None if period is None else int(max(1, round((j - i) / period)))
     return Window(int(i), int(j), period, k, cost)
 
 
-def _best_pair(feats: Features, idx, steady, period, cycles, min_lag):
+def _best_pair(feats: Features, idx, steady, period, cycles, min_lag, options: WindowOptions):
     """(i, j) among the frames idx: the calmest seam among the near-best seam scores, or None.
 
-    score = seam cost + steadiness; windows within ``SCORE_SLACK`` of the best score compete
+    score = seam cost + steadiness; windows within ``score_slack`` of the best score compete
     on the body's speed and angular acceleration at the seam, each over its median (a cut
     where the body moves least and most evenly hides it best), among those whose joint-angle
-    gaps are at most ``MAX_ANGLE_GAP`` and ``RMS_ANGLE_GAP`` in RMS (else the smallest gaps
+    gaps are at most ``max_angle_gap`` and ``rms_angle_gap`` in RMS (else the smallest gaps
     win): the closure spreads each gap over the window, half of it at worst at either end.
     """
     cost = _pair_costs(feats.x, idx)
     lags = idx[None, :] - idx[:, None]
-    ok = _allowed(lags, period, cycles, min_lag)
+    ok = _allowed(lags, period, cycles, min_lag, options.lag_tolerance)
     if not np.any(ok):
         return None
     score = np.where(ok, cost + 0.5 * (steady[idx][:, None] + steady[idx][None, :]), np.inf)
     if not np.isfinite(score).any():
         score = np.where(ok, cost, np.inf)
-    rows, cols = np.nonzero(score <= (1.0 + SCORE_SLACK) * score.min())
+    rows, cols = np.nonzero(score <= (1.0 + options.score_slack) * score.min())
     i, j = idx[rows], idx[cols]
     diff = np.abs(feats.angles[j] - feats.angles[i])
     if diff.shape[1] == 0:
         diff = np.zeros((len(i), 1))
-    gap = np.maximum(diff.max(axis=1) / MAX_ANGLE_GAP,
-                     np.sqrt(np.mean(diff ** 2, axis=1)) / RMS_ANGLE_GAP)
+    gap = np.maximum(diff.max(axis=1) / options.max_angle_gap,
+                     np.sqrt(np.mean(diff ** 2, axis=1)) / options.rms_angle_gap)
     seam_speed = 0.5 * (feats.speed[i] + feats.speed[j]
-                        + ACCEL_WEIGHT * (feats.accel[i] + feats.accel[j]))
+                        + options.accel_weight * (feats.accel[i] + feats.accel[j]))
     ok = gap <= 1.0
     pick = int(np.argmin(np.where(ok, seam_speed, np.inf))) if ok.any() else int(np.argmin(gap))
     return int(i[pick]), int(j[pick])
