@@ -7,7 +7,7 @@
     LABELS     ROOT/data/labels (subject 16's label files)
     append_lines(path, lines)
 
-Scripts in ``bench/`` import it directly; ``bench/experiments/`` scripts put ``bench/`` on
+Scripts in ``bench/`` import it directly; ``studies/`` scripts put ``bench/`` on
 ``sys.path`` first.
 """
 

@@ -155,8 +155,8 @@ def offset_study(a_name: str, b_name: str, t: dict) -> dict:
     import dataclasses
 
     from mocapgeo import io
-    from mocapgeo.manifold import curves
     from mocapgeo.blending import blend as bl
+    from mocapgeo.manifold import curves
 
     a, b = io.load(str(_path(a_name))), io.load(str(_path(b_name)))
     ca, cb, _ = bl.cut_clips(a, b, "shape")
@@ -271,12 +271,12 @@ def stage_table(a_name: str, b_name: str) -> None:
     import dataclasses
 
     from mocapgeo import io
-    from mocapgeo.manifold import closed as cc
-    from mocapgeo.manifold import curves, sphere
     from mocapgeo.blending import blend as bl
     from mocapgeo.blending import quality as bq
     from mocapgeo.blending import rootblend
     from mocapgeo.body.kinematics import world_positions
+    from mocapgeo.manifold import closed as closed_curves
+    from mocapgeo.manifold import curves, sphere
 
     a, b = io.load(str(_path(a_name))), io.load(str(_path(b_name)))
     ca, cb, _ = bl.cut_clips(a, b, "shape")
@@ -317,7 +317,7 @@ def stage_table(a_name: str, b_name: str) -> None:
         row(f"s={s:.2f} B, own pace", play(end_b, (0.0, 1.0)))
         row(f"s={s:.2f} A at blend clock", at_clock(end_a, (1.0, 0.0)))
         row(f"s={s:.2f} B at blend clock", at_clock(end_b, (0.0, 1.0)))
-        q = cc.project(sphere.slerp(g.srv_a.q, g.srv_b.q, s))
+        q = closed_curves.project(sphere.slerp(g.srv_a.q, g.srv_b.q, s))
         slerp = curves.SRVCurve(q, (1 - s) * g.srv_a.length + s * g.srv_b.length,
                                 (1 - s) * g.srv_a.start + s * g.srv_b.start, True).curve()
         row(f"s={s:.2f} geo, slerp only", play(slerp + (1 - s) * g.detail_a + s * g.detail_b))

@@ -71,12 +71,13 @@ def exponent(xs, ts) -> float:
 def take_curves(names, m: int):
     """Unit SRVs (m, 62) of whole subject-16 takes read as open curves: not closed."""
     from mocapgeo import io
+    from mocapgeo.library import motion_curves
     from mocapgeo.manifold import curves
 
     folder = SUBJECT16 if os.path.isdir(SUBJECT16) else SAMPLES
     out = []
     for name in names:
-        c = curves.motion_to_curve(io.load(os.path.join(folder, name + ".amc")),
+        c = motion_curves.channel_curve(io.load(os.path.join(folder, name + ".amc")),
                                    TRANSLATION_SCALE)
         out.append(curves.to_srv(curves.resample(c, m)).q)
     return out
@@ -98,15 +99,16 @@ def synthetic(seed: int, m: int, n: int) -> np.ndarray:
 
 def reference_project(q: np.ndarray, tol: float = 1e-12, max_iter: int = 100) -> np.ndarray:
     """Textbook Newton projection: explicit basis b_i (n, M, n), Jacobian by a double loop."""
-    from mocapgeo.manifold import closed, sphere
+    from mocapgeo.manifold import closed as closed_curves
+    from mocapgeo.manifold import sphere
 
     q = sphere.normalize(q)
     n = q.shape[1]
     for _ in range(max_iter):
-        r = closed.residual(q)
+        r = closed_curves.residual(q)
         if np.linalg.norm(r) <= tol:
             break
-        basis = closed.normal_basis(q)
+        basis = closed_curves.normal_basis(q)
         jac = np.empty((n, n))
         for i in range(n):
             for j in range(n):
@@ -116,7 +118,7 @@ def reference_project(q: np.ndarray, tol: float = 1e-12, max_iter: int = 100) ->
         t = 1.0
         while t > 1e-9:
             cand = sphere.normalize(q + t * step)
-            if np.linalg.norm(closed.residual(cand)) < np.linalg.norm(r):
+            if np.linalg.norm(closed_curves.residual(cand)) < np.linalg.norm(r):
                 break
             t *= 0.5
         q = cand
@@ -167,15 +169,15 @@ def row(what: str, ours: float, baselines: dict[str, float | str | None]):
 
 
 def bench_projection(ms, fd):
-    from mocapgeo.manifold import closed
+    from mocapgeo.manifold import closed as closed_curves
 
     print("\n== projection onto C^c of a whole take (walk 16_15, n = 62, not periodic)")
     times = []
     for m in ms:
         (q,) = take_curves(["16_15"], m)
-        ours = timed(closed.project, q)
+        ours = timed(closed_curves.project, q)
         times.append(ours)
-        res = np.linalg.norm(closed.residual(closed.project(q)))
+        res = np.linalg.norm(closed_curves.residual(closed_curves.project(q)))
         base = {"numpy-ref": timed(reference_project, q, min_time=0.0, max_calls=3)}
         if fd is not None and m == ms[0]:
             cf, _ = fd
@@ -188,18 +190,19 @@ def bench_projection(ms, fd):
     if fd is not None:
         cf, _ = fd
         q3 = synthetic(1, ms[0], 3)
-        ours3 = timed(closed.project, q3)
+        ours3 = timed(closed_curves.project, q3)
         fd3 = try_call(cf.project_curve, np.ascontiguousarray(q3.T))
         row(f"M = {ms[0]:4d}, n = 3 (fdasrsf's case)", ours3, {"fdasrsf": fd3})
 
 
 def bench_geodesic(ms, fd):
-    from mocapgeo.manifold import closed, geodesic
+    from mocapgeo.manifold import closed as closed_curves
+    from mocapgeo.manifold import geodesic
 
     print("\n== closed geodesic by path-straightening (walk 16_15 -> run 16_35, n = 62)")
     times = []
     for m in ms:
-        a, b = (closed.project(q) for q in take_curves(["16_15", "16_35"], m))
+        a, b = (closed_curves.project(q) for q in take_curves(["16_15", "16_35"], m))
         g = geodesic.path_straighten(a, b)
         ours = timed(geodesic.path_straighten, a, b, min_time=0.5, max_calls=5)
         times.append(ours)
@@ -210,26 +213,27 @@ def bench_geodesic(ms, fd):
         print(f"  growth in M: t ~ M^{exponent(ms, times):.2f}")
     if fd is not None:
         _, gd = fd
-        a2, b2 = (closed.project(synthetic(s, ms[0], 2)) for s in (3, 4))
+        a2, b2 = (closed_curves.project(synthetic(s, ms[0], 2)) for s in (3, 4))
         ours2 = timed(geodesic.path_straighten, a2, b2, k=5, max_calls=5)
         fd2 = try_call(gd.path_straightening, curve_of(a2), curve_of(b2), init="geod",
                        T=ms[0], k=5)
         row(f"M = {ms[0]:4d}, n = 2, K = 5 (fdasrsf's case)", ours2, {"fdasrsf": fd2})
-        a62, b62 = (closed.project(q) for q in take_curves(["16_15", "16_35"], ms[0]))
+        a62, b62 = (closed_curves.project(q) for q in take_curves(["16_15", "16_35"], ms[0]))
         fd62 = try_call(gd.path_straightening, curve_of(a62), curve_of(b62), init="geod",
                         T=ms[0], k=5)
         print(f"  fdasrsf at n = 62: {fd62 if isinstance(fd62, str) else f'{fd62:.2f} s'}")
 
 
 def bench_growth_in_n(m, ns):
-    from mocapgeo.manifold import closed, geodesic
+    from mocapgeo.manifold import closed as closed_curves
+    from mocapgeo.manifold import geodesic
 
     print(f"\n== growth in n (synthetic, M = {m})")
     tp, tg = [], []
     for n in ns:
         q0, q1 = synthetic(5, m, n), synthetic(6, m, n)
-        tp.append(timed(closed.project, q0))
-        a, b = closed.project(q0), closed.project(q1)
+        tp.append(timed(closed_curves.project, q0))
+        a, b = closed_curves.project(q0), closed_curves.project(q1)
         tg.append(timed(geodesic.path_straighten, a, b, min_time=0.3, max_calls=5))
         print(f"  n = {n:4d}: projection {tp[-1] * 1e3:8.3f} ms   geodesic {tg[-1] * 1e3:8.1f} ms",
               flush=True)
@@ -267,7 +271,7 @@ def ab_timed(old, new, repeats: int = AB_REPEATS) -> tuple[float, float]:
 def smooth_curve(seed: int, m: int, closed: bool, gamma=None):
     """Unit SRV (m, n) of a random smooth curve c o gamma (n = 2..120), sampled on m segments
     (projected onto C^c when closed)."""
-    from mocapgeo.manifold import closed as closed_mod
+    from mocapgeo.manifold import closed as closed_curves
     from mocapgeo.manifold import curves
 
     rng = np.random.default_rng(seed)
@@ -282,7 +286,7 @@ def smooth_curve(seed: int, m: int, closed: bool, gamma=None):
         w = 2 * np.pi * (k + 1) * t[:, None]
         c = c + np.cos(w) * coef[k, 0] + np.sin(w) * coef[k, 1]
     q = curves.to_srv(c, closed).q
-    return closed_mod.project(q) if closed else q
+    return closed_curves.project(q) if closed else q
 
 
 def baseline():

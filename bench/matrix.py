@@ -31,12 +31,12 @@ BASELINE_PAIRS = {"open": 3, "closed": 1}
 
 
 def load(samples: int):
-    from mocapgeo.library import dataset
+    from mocapgeo.library import dataset, motion_curves
 
     paths = sorted(glob.glob(os.path.join(SUBJECT16, "*.amc")))
     if not paths:
         sys.exit(f"bench/matrix.py: no AMC files in {SUBJECT16} (set MOCAPGEO_SHARED)")
-    return dataset.load_set(paths, dataset.CurveOptions(samples))
+    return dataset.load_set(paths, motion_curves.CurveOptions(samples))
 
 
 def matrix_time(cs, metric: str, jobs: int) -> tuple[float, np.ndarray]:
@@ -55,7 +55,7 @@ def per_pair(metric: str, samples: list[int], n_pairs: int) -> list[tuple[int, f
     out = []
     for m in samples:
         cs = load(m)
-        prepared = dataset.prepare(cs.curves, metric, cs.options.route_weight)
+        prepared = dataset.metric_data(cs.curves, metric, cs.options.route_weight)
         iu, ju = np.triu_indices(len(cs), 1)
         pairs = np.stack([iu, ju], 1)[:n_pairs]
         dist.pair_block(prepared, pairs[:1], metric)  # compile / warm up

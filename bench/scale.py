@@ -48,13 +48,13 @@ COST_TOLERANCE = 0.10
 
 def database(n: int, seed: int):
     """A CurveSet of n warped copies of subject 16's takes (M = 100), keys from the curves."""
+    from mocapgeo.library import dataset, motion_curves
     from mocapgeo.manifold.curves import evaluate, sample_times
-    from mocapgeo.library import dataset
 
     paths = sorted(glob.glob(os.path.join(SUBJECT16, "*.amc")))
     if not paths:
         sys.exit(f"bench/scale.py: no AMC files in {SUBJECT16} (set MOCAPGEO_SHARED)")
-    base = dataset.load_set(paths, dataset.CurveOptions())
+    base = dataset.load_set(paths, motion_curves.CurveOptions())
     rng = np.random.default_rng(seed)
     t = sample_times(base.curves.shape[1], closed=False)
     names, curves, keys = [], [], []
@@ -96,8 +96,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=7)
     args = ap.parse_args(argv)
 
-    from mocapgeo.library import dask_backend
-    from mocapgeo.library import dataset
+    from mocapgeo.library import dask_backend, dataset
     from mocapgeo.library import distance as dist
 
     t0 = time.perf_counter()
@@ -117,7 +116,7 @@ def main(argv=None) -> int:
             # warm up this process and the workers alike (imports, numba), then time
             timed(cs, pairs[:1], opts)
             for client in clients.values():
-                client.run(dist.pair_block, dataset.prepare(cs.curves[:2], metric),
+                client.run(dist.pair_block, dataset.metric_data(cs.curves[:2], metric),
                            np.array([[0, 1]]), metric)
             best = {k: math.inf for k in ("local", "pool", 1, 2)}
             same = True

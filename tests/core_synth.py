@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import strategies as st
 
-from mocapgeo.manifold import closed as cc
+from mocapgeo.manifold import closed as closed_curves
 from mocapgeo.manifold import curves
 
 #: Fourier harmonics of the synthetic curves
@@ -29,7 +29,7 @@ def smooth_curve(seed: int, m: int, n: int, closed: bool, drift: float = 0.0) ->
 def unit_srv(seed: int, m: int, n: int, closed: bool) -> np.ndarray:
     """Unit SRV (m, n) of :func:`smooth_curve`, projected onto C^c when closed."""
     q = curves.to_srv(smooth_curve(seed, m, n, closed), closed).q
-    return cc.project(q) if closed else q
+    return closed_curves.project(q) if closed else q
 
 
 #: (seed, M, n) of a random smooth curve, n from 2 to 120
@@ -40,7 +40,8 @@ def subject16_curve(path, m: int, closed: bool, translation_scale=None) -> np.nd
     """Unit SRV (m, n) of a whole AMC take read as an open curve (m + 1 samples); projected
     onto C^c when ``closed`` (as loopify does with a window that is not periodic)."""
     from mocapgeo import io
+    from mocapgeo.library import motion_curves
 
-    c = curves.motion_to_curve(io.load(path), translation_scale)
+    c = motion_curves.channel_curve(io.load(path), translation_scale)
     q = curves.to_srv(curves.resample(c, m)).q
-    return cc.project(q) if closed else q
+    return closed_curves.project(q) if closed else q

@@ -9,15 +9,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from mocapgeo.errors import MocapError
-from mocapgeo.manifold import closed as cc
-from mocapgeo.manifold import curves, sphere
 from mocapgeo.blending import blend as bl
-from mocapgeo.blending import quality
 from mocapgeo.blending import mean as mn
-from mocapgeo.blending import rootblend
+from mocapgeo.blending import quality, rootblend
 from mocapgeo.body.kinematics import local_rotations, world_positions
 from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
+from mocapgeo.errors import MocapError
+from mocapgeo.manifold import closed as closed_curves
+from mocapgeo.manifold import curves, sphere
 
 
 def _load(name, folder=SAMPLES):
@@ -74,7 +73,7 @@ def _synthetic(skel: Skeleton, frames: int, speed: float, turn: float, phase: fl
        frames=st.integers(5, 80), euler=st.sampled_from(["xyz", "ZXY", "zyx", "YXZ"]))
 def test_root_split_and_rebuild_round_trip(speed, turn, phase, frames, euler):
     m = _synthetic(_chain(euler), frames, speed, turn, phase)
-    tr = rootblend.split_root(m)
+    tr = rootblend.root_track(m)
     planar = rootblend.integrate_path(tr.start, tr.frame, tr.path)
     _, pos_cols = rootblend.root_columns(m)
     assert np.allclose(planar, m.frames[:, pos_cols][:, [0, 2]], atol=1e-9)
@@ -91,7 +90,7 @@ def test_root_split_and_rebuild_round_trip(speed, turn, phase, frames, euler):
 
 def test_heading_is_the_twist_about_up():
     m = _synthetic(_chain("xyz"), 30, 10, 1.0, 0.0)
-    tr = rootblend.split_root(m)
+    tr = rootblend.root_track(m)
     # the tilt holds no rotation about y: its twist is zero
     c = Rotation.from_euler("xyz", tr.tilt)
     q = c.as_quat()
@@ -143,7 +142,7 @@ def test_travel_heading_keeps_turns_and_drops_the_gait_yaw():
 
 def test_cycle_track_extends_with_drift():
     m = _synthetic(_chain(), 61, 20, 0.5, 0.0)
-    tr = rootblend.split_root(m, closed=True)
+    tr = rootblend.root_track(m, closed=True)
     psi1, frame1, path1 = tr.at(np.array([1.25]))
     psi0, frame0, path0 = tr.at(np.array([0.25]))
     assert np.isclose(psi1[0] - psi0[0], tr.psi[-1] - tr.psi[0])
@@ -191,7 +190,7 @@ def test_curve_ends_exact_and_distance_linear(walk, run, shape_clips, space):
     assert np.allclose(along, np.arange(k + 1) / k, atol=1e-3)
     for s in s_values:
         q = bl.point_on_path(g.path, s, True)
-        assert np.linalg.norm(cc.residual(q)) < 1e-10
+        assert np.linalg.norm(closed_curves.residual(q)) < 1e-10
 
 
 @pytest.mark.parametrize("space", ["closed", "shape"])
@@ -276,7 +275,7 @@ def test_shape_blend_skates_no_more_than_the_inputs(shape_clips):
     worst = max(quality.foot_skating(ca.motion), quality.foot_skating(cb.motion))
     res = bl.blend_clips(ca, cb, [0.25, 0.5, 0.75], space="shape")
     geo_sk = [quality.foot_skating(m) for m in res.motions]
-    # (on this pair the plain linear blend skates about as little: see docs/sections/blend.md)
+    # (on this pair the plain linear blend skates about as little: README.md, "mocapgeo blend")
     assert max(geo_sk) <= 1.1 * worst
     # smoothness that does not reward moving less: within 1.1 x the rougher input (0.76 here)
     qa, qb = quality.quality(ca.motion), quality.quality(cb.motion)
@@ -663,7 +662,7 @@ def test_closed_mean_is_closer_than_any_member(walk, run):
     res = mn.mean_motion(motions, space="closed", samples=m)
     clips, _ = mn.clips_for(motions, "closed")
     c0 = bl.resample_clip(clips[0], m)
-    qs = [cc.project(curves.to_srv(bl.match_turns(bl.resample_clip(c, m), c0,
+    qs = [closed_curves.project(curves.to_srv(bl.match_turns(bl.resample_clip(c, m), c0,
                                                    c0.shape[1] - 1), True).q) for c in clips]
     cost_mean = sum(d ** 2 for d in res.report.distances)
     for i, qi in enumerate(qs):

@@ -7,22 +7,12 @@ import re
 
 import numpy as np
 import pytest
-from conftest import ROOT, SUBJECT16, needs_shared
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mocapgeo.errors import MocapError
+from mocapgeo.io.labels import match_labels, read_labels, write_labels
 from mocapgeo.library import cluster as cl
-from mocapgeo.io.labels import (
-    GENERATED,
-    describe,
-    match_labels,
-    read_labels,
-    subject16_labels,
-    write_labels,
-)
-
-LABELS = ROOT / "data" / "labels"
 
 
 def blobs(sizes=(5, 4, 3), spread=0.3, gap=10.0, seed=0):
@@ -237,35 +227,6 @@ def test_read_labels_on_damaged_input_raises_only_mocap_error(text):
 def test_missing_labels_are_named():
     with pytest.raises(MocapError, match="16_02"):
         match_labels(["16_01", "16_02"], {"16_01": "jump"}, "l.tsv")
-
-
-def test_describe():
-    assert describe("run/jog, veer left") == ("run", "run-veer")
-    assert describe("slow walk, stop") == ("walk", "walk-stop")
-    assert describe("walk, 90-degree right turn") == ("walk", "walk-turn")
-    assert describe("run") == ("run", "run-straight")
-    assert describe("high jump") == ("jump", "jump")
-    with pytest.raises(ValueError):
-        describe("cartwheel")
-
-
-def test_committed_label_files_are_consistent():
-    coarse = read_labels((LABELS / "subject16.tsv").read_text())
-    fine = read_labels((LABELS / "subject16_fine.tsv").read_text())
-    assert sorted(coarse) == sorted(fine) == [f"16_{i:02d}" for i in range(1, 59)]
-    counts = {lab: list(coarse.values()).count(lab) for lab in set(coarse.values())}
-    assert counts == {"jump": 9, "run": 23, "walk": 26}  # the CMU index (shared README)
-    for name, f in fine.items():  # fine labels refine the coarse ones
-        assert f.split("-")[0] == coarse[name]
-    assert len(set(fine.values())) == 9
-
-
-@needs_shared
-def test_committed_label_files_match_descriptions():
-    text = (SUBJECT16 / "DESCRIPTIONS.tsv").read_text()
-    coarse, fine = subject16_labels(text, "DESCRIPTIONS.tsv")
-    assert write_labels(coarse, GENERATED) == (LABELS / "subject16.tsv").read_text()
-    assert write_labels(fine, GENERATED) == (LABELS / "subject16_fine.tsv").read_text()
 
 
 def test_figures_without_labels_and_side_by_side(tmp_path):

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from conftest import ROOT, SAMPLES, sample
 
-from mocapgeo.errors import MocapError
-from mocapgeo.manifold.curves import resample
-from mocapgeo.library import dataset
-from mocapgeo.library import distance as dist
-from mocapgeo.library.dataset import CurveOptions
 from mocapgeo.body.features import joint_rotation_vectors
+from mocapgeo.errors import MocapError
+from mocapgeo.library import dataset, motion_curves
+from mocapgeo.library import distance as dist
+from mocapgeo.library.motion_curves import CurveOptions
+from mocapgeo.manifold.curves import resample
 
 SAMPLE_TAKES = ("16_01", "16_15", "16_35")
 SAMPLE_FILES = [str(SAMPLES / f"{t}.amc") for t in SAMPLE_TAKES]
@@ -24,20 +24,20 @@ SAMPLE_FILES = [str(SAMPLES / f"{t}.amc") for t in SAMPLE_TAKES]
 def test_rotvec_curve_is_the_resampled_rotation_vectors_then_heading_and_route():
     m = sample("16_15")
     opts = CurveOptions(30, features="rotvec", heading_weight=5.0, route_weight=0.25)
-    c = dataset.motion_curve(m, opts)
+    c = motion_curves.motion_curve(m, opts)
     rv = joint_rotation_vectors(m)
-    assert c.shape == (31, rv.shape[1] + 1 + dataset.ROUTE_DIMS)
+    assert c.shape == (31, rv.shape[1] + 1 + motion_curves.ROUTE_DIMS)
     assert np.allclose(c[:, :rv.shape[1]], resample(rv, 30), rtol=0, atol=1e-12)
-    euler = dataset.motion_curve(m, CurveOptions(30, heading_weight=5.0, route_weight=0.25))
-    assert np.array_equal(c[:, rv.shape[1]:], euler[:, -1 - dataset.ROUTE_DIMS:])
-    with_root = dataset.motion_curve(m, CurveOptions(30, "rotations", 2.0, 0.0, 0.0, "rotvec"))
+    euler = motion_curves.motion_curve(m, CurveOptions(30, heading_weight=5.0, route_weight=0.25))
+    assert np.array_equal(c[:, rv.shape[1]:], euler[:, -1 - motion_curves.ROUTE_DIMS:])
+    with_root = motion_curves.motion_curve(m, CurveOptions(30, "rotations", 2.0, 0.0, 0.0, "rotvec"))
     root = m.angles(m.skeleton.columns("root_rotation"))
     assert np.allclose(with_root[:, :3], 2.0 * resample(root, 30), rtol=0, atol=1e-12)
 
 
 def test_features_are_part_of_every_key():
     a, b = CurveOptions(50), CurveOptions(50, features="euler")
-    assert a.features == dataset.DEFAULT_FEATURES == "rotvec"
+    assert a.features == motion_curves.DEFAULT_FEATURES == "rotvec"
     assert dist.options("l2").curve.features == "euler"           # the paper's baseline
     assert dist.options("shape").curve.features == "rotvec"
     assert dataset.content_key("f", "s", a) != dataset.content_key("f", "s", b)

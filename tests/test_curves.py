@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mocapgeo import io
+from mocapgeo.library import motion_curves
 from mocapgeo.manifold import curves, sphere
 
 #: round-trip tolerance relative to the curve's extent
@@ -90,35 +91,35 @@ def _same_angles(a, b, unit):
 @pytest.mark.parametrize("scale", [None, 10.0])
 def test_motion_curve_round_trip_samples(samples, name, scale):
     m = io.load(samples / name)
-    c = curves.motion_to_curve(m, translation_scale=scale)
+    c = motion_curves.channel_curve(m, translation_scale=scale)
     n = len(m.skeleton.rotation_columns()) + (3 if scale else 0)
     assert c.shape == (m.n_frames, n)
     assert np.all(np.abs(np.diff(c[:, :], axis=0)) < np.pi)   # unwrapped
-    back = curves.curve_to_motion(c, m, translation_scale=scale)
+    back = motion_curves.curve_to_motion(c, m, translation_scale=scale)
     assert back.n_frames == m.n_frames and back.frame_time == m.frame_time
     assert _same_angles(back.frames, m.frames, m.skeleton.angle_unit) < 1e-9
     # through the SRV and back
     s = curves.to_srv(c)
-    again = curves.curve_to_motion(s.curve(), m, translation_scale=scale)
+    again = motion_curves.curve_to_motion(s.curve(), m, translation_scale=scale)
     assert _same_angles(again.frames, m.frames, m.skeleton.angle_unit) < 1e-9
 
 
 def test_curve_to_motion_resamples(samples):
     m = io.load(samples / "16_15.amc")
-    c = curves.motion_to_curve(m)
-    short = curves.curve_to_motion(c, m, n_frames=100)
+    c = motion_curves.channel_curve(m)
+    short = motion_curves.curve_to_motion(c, m, n_frames=100)
     assert short.frames.shape == (100, m.skeleton.n_channels)
     np.testing.assert_allclose(short.frames[[0, -1]], back_ends(m), atol=1e-9)
-    loop = curves.curve_to_motion(curves.resample(c, 50, closed=True), m, n_frames=50,
+    loop = motion_curves.curve_to_motion(curves.resample(c, 50, closed=True), m, n_frames=50,
                                   closed=True)
     assert loop.n_frames == 50
 
 
 def back_ends(m):
     """First and last frames with angles unwrapped as the curve holds them."""
-    c = curves.motion_to_curve(m)
+    c = motion_curves.channel_curve(m)
     frames = np.array(m.frames[[0, -1]])
-    cols = curves.curve_columns(m.skeleton)
+    cols = motion_curves.curve_columns(m.skeleton)
     frames[:, cols] = np.rad2deg(c[[0, -1]]) if m.skeleton.angle_unit == "deg" else c[[0, -1]]
     return frames
 
@@ -126,7 +127,7 @@ def back_ends(m):
 def test_bad_scale_is_refused(samples):
     m = io.load(samples / "16_15.amc")
     with pytest.raises(ValueError):
-        curves.motion_to_curve(m, translation_scale=0.0)
+        motion_curves.channel_curve(m, translation_scale=0.0)
 
 
 @needs_shared
@@ -134,7 +135,7 @@ def test_all_subject16_takes_round_trip():
     for path in sorted(SUBJECT16.glob("*.amc")):
         m = io.load(path)
         for scale in (None, 5.0):
-            c = curves.motion_to_curve(m, translation_scale=scale)
+            c = motion_curves.channel_curve(m, translation_scale=scale)
             for closed in (False, True):
                 s = curves.to_srv(c, closed)
                 assert _rel_err(s.curve(), c) < EXACT, path.name
@@ -148,6 +149,6 @@ def test_bvh_motions_round_trip():
     assert paths
     for path in paths:
         m = io.load(path)
-        c = curves.motion_to_curve(m, translation_scale=10.0)
-        back = curves.curve_to_motion(c, m, translation_scale=10.0)
+        c = motion_curves.channel_curve(m, translation_scale=10.0)
+        back = motion_curves.curve_to_motion(c, m, translation_scale=10.0)
         assert _same_angles(back.frames, m.frames, m.skeleton.angle_unit) < 1e-9, path.name

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from mocapgeo.errors import MocapError
 from mocapgeo.library import dask_backend as db
-from mocapgeo.library import dataset
+from mocapgeo.library import dataset, motion_curves
 from mocapgeo.library import distance as dist
 
 distributed = pytest.importorskip(
@@ -55,8 +55,8 @@ def test_addresses():
 
 
 def test_probe_gives_the_values_of_a_block():
-    cs = dataset.load_set(SAMPLE_FILES, dataset.CurveOptions(40))
-    prepared = dataset.prepare(cs.curves, "shape")
+    cs = dataset.load_set(SAMPLE_FILES, motion_curves.CurveOptions(40))
+    prepared = dataset.metric_data(cs.curves, "shape")
     pairs = np.array([(0, 1), (0, 2), (1, 2)])
     n, (values, failures), cost = db.probe_block(prepared, pairs, "shape", seconds=10.0)
     assert n == 3 and failures == [] and cost > 0
@@ -68,7 +68,7 @@ def test_probe_gives_the_values_of_a_block():
 
 def test_unreachable_scheduler_is_one_clear_error(monkeypatch):
     monkeypatch.setattr(db, "CONNECT_TIMEOUT", "1s")
-    cs = dataset.load_set(SAMPLE_FILES, dataset.CurveOptions(40))
+    cs = dataset.load_set(SAMPLE_FILES, motion_curves.CurveOptions(40))
     with pytest.raises(MocapError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
         dist.distance_matrix(cs, dist.DistanceOptions("l2", cs.options),
                              scheduler="tcp://127.0.0.1:9")
@@ -91,7 +91,7 @@ def _subject16() -> list[str]:
 @pytest.mark.parametrize("metric", ["l2", "open", "shape"])
 def test_samples_matrix_equals_the_local_one(cluster, metric, tmp_path):
     address, _ = cluster
-    cs = dataset.load_set(SAMPLE_FILES, dataset.CurveOptions())
+    cs = dataset.load_set(SAMPLE_FILES, motion_curves.CurveOptions())
     opts = dist.DistanceOptions(metric, cs.options)
     local = dist.distance_matrix(cs, opts)
     seen = []
@@ -107,7 +107,7 @@ def test_samples_matrix_equals_the_local_one(cluster, metric, tmp_path):
 @needs_shared
 def test_subject16_matrix_and_query_equal_the_local_ones(cluster):
     address, _ = cluster
-    cs = dataset.load_set(_subject16(), dataset.CurveOptions())
+    cs = dataset.load_set(_subject16(), motion_curves.CurveOptions())
     opts = dist.DistanceOptions("shape", cs.options)
     local = dist.distance_matrix(cs, opts, jobs=1)
     done = []
@@ -131,8 +131,8 @@ def _pairs(n: int) -> np.ndarray:
 def test_a_worker_killed_mid_run_costs_nothing_but_time(cluster, source):
     address, client = cluster
     paths = SAMPLE_FILES if source == "samples" else _subject16()
-    cs = dataset.load_set(paths, dataset.CurveOptions())
-    prepared = dataset.prepare(cs.curves, "shape")
+    cs = dataset.load_set(paths, motion_curves.CurveOptions())
+    prepared = dataset.metric_data(cs.curves, "shape")
     pairs = _pairs(len(cs))
     if source == "samples":
         pairs = np.concatenate([pairs] * 8)  # enough blocks to kill a worker among them

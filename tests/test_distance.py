@@ -11,11 +11,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mocapgeo.errors import MocapError
-from mocapgeo.library import dataset
 from mocapgeo.io import matrix as matrix_io
-from mocapgeo.library import distance as dist
 from mocapgeo.io.pair_cache import PairCache
-from mocapgeo.library.dataset import CurveOptions, CurveSet
+from mocapgeo.library import dataset
+from mocapgeo.library import distance as dist
+from mocapgeo.library.dataset import CurveSet
+from mocapgeo.library.motion_curves import CurveOptions
 
 M = 40
 
@@ -163,7 +164,7 @@ def test_open_distance_ignores_constant_offsets_and_speed_scale(offset, scale, s
     cs = synthetic_set(2, seed=seed)
     a = cs.curves[0]
     moved = offset + scale * a  # same shape of motion, other rest pose and amplitude
-    q = dataset.prepare(np.stack([a, moved, cs.curves[1]]), "open")
+    q = dataset.metric_data(np.stack([a, moved, cs.curves[1]]), "open")
     assert dist.pair_block(q, [[0, 1]], "open")[0][0] == pytest.approx(0.0, abs=2e-7)
     d, fails = dist.pair_block(q, [[0, 2], [1, 2]], "open")
     assert not fails and d[0] == pytest.approx(d[1], abs=1e-9)
@@ -179,7 +180,7 @@ def test_shape_distance_ignores_the_start_point_of_a_cycle(shift, seed):
     later = amp * np.sin(2 * np.pi * (t + shift / M + phase)) + 0.2 * np.sin(
         4 * np.pi * (t + shift / M + phase[::-1]))
     other = rng.uniform(0.3, 1, 5) * np.sin(2 * np.pi * (2 * t + phase))
-    prepared = dataset.prepare(np.stack([cycle, later, other]), "shape")
+    prepared = dataset.metric_data(np.stack([cycle, later, other]), "shape")
     d, fails = dist.pair_block(prepared, [[0, 1], [0, 2]], "shape")
     assert not fails
     assert d[0] < 1e-6 < d[1]
@@ -187,10 +188,11 @@ def test_shape_distance_ignores_the_start_point_of_a_cycle(shift, seed):
 
 def test_closed_distance_is_a_geodesic_on_closed_curves():
     cs = synthetic_set(3)
-    q = dataset.prepare(cs.curves, "closed")
-    from mocapgeo.manifold import closed, sphere
+    q = dataset.metric_data(cs.curves, "closed")
+    from mocapgeo.manifold import closed as closed_curves
+    from mocapgeo.manifold import sphere
 
-    assert np.max(np.abs(closed.residual(q))) < 1e-8
+    assert np.max(np.abs(closed_curves.residual(q))) < 1e-8
     d, _ = dist.pair_block(q, [[0, 1]], "closed")
     chord = float(sphere.distance(q[0], q[1]))
     assert chord - 1e-9 <= d[0] <= np.pi  # not shorter than the great circle of L2
@@ -296,7 +298,7 @@ def test_samples_matrix_from_files_equals_matrix_from_index(tmp_path):
     via = dist.distance_matrix([str(ix)], opts)
     assert direct.names == via.names == ("16_01", "16_15", "16_35")
     assert np.array_equal(direct.matrix, via.matrix)
-    with pytest.raises(MocapError, match="--samples 50"):
+    with pytest.raises(MocapError, match="samples 50"):
         dist.distance_matrix([str(ix)], dist.options("open", 60))
 
 

@@ -12,10 +12,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from mocapgeo.io import load
 from mocapgeo.body import features as ft
 from mocapgeo.body.kinematics import local_rotations
 from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
+from mocapgeo.io import load
 
 #: frames of the sample take used by the property tests (keeps them quick)
 FRAMES = 120
@@ -46,7 +46,7 @@ def _with_axis(motion: Motion, joint: int, axis: np.ndarray) -> Motion:
     sk = motion.skeleton
     j = sk.joints[joint]
     cols = list(j.channels)
-    angles = ft.euler_angles(local_rotations(motion, joint), j.euler, axis,
+    angles = ft.joint_channels(local_rotations(motion, joint), j.euler, axis,
                              reference=motion.angles(cols, unwrap=False))
     joints = list(sk.joints)
     joints[joint] = replace(j, axis=axis)
@@ -123,10 +123,10 @@ def test_euler_angles_invert_local_rotations(seq, vec, angle, seed):
     local = local_rotations(Motion(_chain(seq, axis), e0, 1 / 120), 1)
     # near a reference: exactly the angles the rotations were made from
     guess = e0 + rng.uniform(-0.3, 0.3, e0.shape)
-    np.testing.assert_allclose(ft.euler_angles(local, seq, axis, reference=guess), e0,
+    np.testing.assert_allclose(ft.joint_channels(local, seq, axis, reference=guess), e0,
                                rtol=0, atol=EXACT)
     # without one: continuous, on one branch, so the steps are the path's own
-    e = ft.euler_angles(local, seq, axis)
+    e = ft.joint_channels(local, seq, axis)
     back = local_rotations(Motion(_chain(seq, axis), e, 1 / 120), 1)
     assert np.max((back.inv() * local).magnitude()) < EXACT
     np.testing.assert_allclose(np.abs(np.diff(e, axis=0)), np.abs(np.diff(e0, axis=0)),

@@ -9,7 +9,7 @@ from core_synth import smooth_curve, subject16_curve, unit_srv
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mocapgeo.manifold import closed as cc
+from mocapgeo.manifold import closed as closed_curves
 from mocapgeo.manifold import curves, geodesic, sphere
 
 #: every path point must be this closed
@@ -23,7 +23,7 @@ def _check_path(g, q0, q1, closed=True):
     np.testing.assert_array_equal(g.path[0], q0)             # exact end points
     np.testing.assert_array_equal(g.path[-1], q1)
     if closed:
-        assert max(np.linalg.norm(cc.residual(p)) for p in g.path) <= CLOSED
+        assert max(np.linalg.norm(closed_curves.residual(p)) for p in g.path) <= CLOSED
     np.testing.assert_allclose(sphere.norm(g.path), 1.0, atol=1e-12)
     k = len(g.path) - 1
     half = geodesic.path_length(g.path[: k // 2 + 1])
@@ -84,7 +84,7 @@ def _disjoint_pair(m, n, seed):
 
 def test_closed_slerp_is_reproduced():
     q0, q1 = _disjoint_pair(40, 5, 8)
-    assert np.linalg.norm(cc.residual(q0)) < 1e-14
+    assert np.linalg.norm(closed_curves.residual(q0)) < 1e-14
     k = 8
     g = geodesic.path_straighten(q0, q1, k=k)
     slerp = sphere.slerp(q0, q1, np.arange(k + 1) / k)

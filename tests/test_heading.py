@@ -8,13 +8,13 @@ from conftest import ROOT, SAMPLES, SUBJECT16, needs_shared, sample, sample_bvh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from mocapgeo.body.convert import to_bvh
 from mocapgeo.errors import MocapError
 from mocapgeo.io import load
-from mocapgeo.manifold.curves import resample
-from mocapgeo.library import dataset
+from mocapgeo.library import dataset, motion_curves
 from mocapgeo.library import distance as dist
-from mocapgeo.library.dataset import CurveOptions
-from mocapgeo.body.convert import to_bvh
+from mocapgeo.library.motion_curves import CurveOptions
+from mocapgeo.manifold.curves import resample
 
 #: agreement asked of two headings computed from the same world rotations
 TOL = 1e-9
@@ -45,9 +45,9 @@ def test_heading_does_not_depend_on_the_euler_convention(take):
     amc = sample(take)
     bvh = to_bvh(amc)
     assert amc.skeleton.joints[0].euler != bvh.skeleton.joints[0].euler
-    assert np.abs(dataset.heading(amc) - dataset.heading(bvh)).max() < TOL
+    assert np.abs(motion_curves.heading(amc) - motion_curves.heading(bvh)).max() < TOL
     opts = CurveOptions(40, "joints", heading_weight=5.0)
-    a, b = dataset.motion_curve(amc, opts), dataset.motion_curve(bvh, opts)
+    a, b = motion_curves.motion_curve(amc, opts), motion_curves.motion_curve(bvh, opts)
     assert np.abs(a[:, -1] - b[:, -1]).max() < 5.0 * TOL
 
 
@@ -61,7 +61,7 @@ def test_heading_is_the_known_turn_and_is_unwrapped(turns, start, tilt, axis):
     t = np.linspace(0.0, 1.0, base.n_frames)
     yaw = start + 2 * np.pi * turns * t
     m = with_root(base, yaw, axis, np.full(base.n_frames, tilt))
-    h = dataset.heading(m)
+    h = motion_curves.heading(m)
     assert np.abs(np.diff(h)).max() < np.pi / 8
     k = np.round((h[0] - yaw[0]) / (2 * np.pi))
     assert np.abs(h - 2 * np.pi * k - yaw).max() < TOL
@@ -71,18 +71,18 @@ def test_heading_of_an_asf_root_turning_about_y():
     amc = sample("16_35")
     yaw = np.linspace(0.0, 5 * np.pi, amc.n_frames)
     m = with_root(amc, yaw)
-    assert np.abs(dataset.heading(m) - yaw).max() < TOL
+    assert np.abs(motion_curves.heading(m) - yaw).max() < TOL
     assert np.array_equal(np.asarray(amc.frames), np.asarray(load(str(SAMPLES / "16_35.amc"))
                                                              .frames))
 
 
 def test_heading_column_is_the_weighted_resampled_heading():
     m = sample("16_15")
-    plain = dataset.motion_curve(m, CurveOptions(30, heading_weight=0, route_weight=0))
-    with_h = dataset.motion_curve(m, CurveOptions(30, heading_weight=7.0, route_weight=0))
+    plain = motion_curves.motion_curve(m, CurveOptions(30, heading_weight=0, route_weight=0))
+    with_h = motion_curves.motion_curve(m, CurveOptions(30, heading_weight=7.0, route_weight=0))
     assert with_h.shape == (31, plain.shape[1] + 1)
     assert np.array_equal(with_h[:, :-1], plain)
-    assert np.allclose(with_h[:, -1], 7.0 * resample(dataset.heading(m)[:, None], 30)[:, 0],
+    assert np.allclose(with_h[:, -1], 7.0 * resample(motion_curves.heading(m)[:, None], 30)[:, 0],
                        rtol=0, atol=1e-12)
 
 
@@ -93,17 +93,17 @@ def test_heading_weight_is_part_of_every_key_and_checked():
         "f", "s", CurveOptions(50, heading_weight=10))
     assert dist.options("shape", heading_weight=3).as_dict()["heading_weight"] == 3.0
     assert dist.options("l2").curve.heading_weight == 0.0
-    assert dist.options("shape").curve.heading_weight == dataset.DEFAULT_HEADING_WEIGHT
+    assert dist.options("shape").curve.heading_weight == motion_curves.DEFAULT_HEADING_WEIGHT
     for bad in (-1.0, float("nan"), float("inf")):
-        with pytest.raises(MocapError, match="--heading-weight"):
+        with pytest.raises(MocapError, match="heading_weight"):
             CurveOptions(50, heading_weight=bad)
 
 
 def test_cli_default_agrees_with_the_library():
     from mocapgeo.cli.distance import HEADING_DEFAULT, ROUTE_DEFAULT
 
-    assert HEADING_DEFAULT == dataset.DEFAULT_HEADING_WEIGHT
-    assert ROUTE_DEFAULT == dataset.DEFAULT_ROUTE_WEIGHT
+    assert HEADING_DEFAULT == motion_curves.DEFAULT_HEADING_WEIGHT
+    assert ROUTE_DEFAULT == motion_curves.DEFAULT_ROUTE_WEIGHT
 
 
 @needs_shared
@@ -115,7 +115,7 @@ def test_subject16_turns_show_in_the_heading():
     fine = read_labels(read_text(str(ROOT / "data" / "labels" / "subject16_fine.tsv")))
     turned = {}
     for name, label in fine.items():
-        h = dataset.heading(load(str(SUBJECT16 / f"{name}.amc")))
+        h = motion_curves.heading(load(str(SUBJECT16 / f"{name}.amc")))
         turned.setdefault(label, []).append(abs(np.degrees(h[-1] - h[0])))
     turns = [v for k, vs in turned.items() if "turn" in k for v in vs]
     straight = [v for k, vs in turned.items() if "straight" in k for v in vs]

@@ -9,7 +9,7 @@ from core_synth import subject16_curve, unit_srv
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mocapgeo.manifold import closed as cc
+from mocapgeo.manifold import closed as closed_curves
 from mocapgeo.manifold import geodesic, mean, sphere
 
 
@@ -63,7 +63,7 @@ def test_closed_mean_beats_every_input():
     qs = np.stack([unit_srv(10 + s, 30, 6, True) for s in range(3)])
     w = [1.0, 2.0, 0.5]
     r = mean.karcher_mean(qs, w, closed=True)
-    assert np.linalg.norm(cc.residual(r.mean)) <= 1e-12
+    assert np.linalg.norm(closed_curves.residual(r.mean)) <= 1e-12
     assert np.all(np.diff(r.costs) <= 0)
     assert r.iterations >= 1
     for q in qs:
@@ -105,5 +105,5 @@ def test_mean_of_subject16_walks():
         assert r.cost < _cost(q, qs, np.ones(len(qs)), False)
     closed = np.stack([subject16_curve(SUBJECT16 / n, 60, True) for n in names[:3]])
     rc = mean.karcher_mean(closed, closed=True, max_iter=5)
-    assert np.linalg.norm(cc.residual(rc.mean)) <= 1e-12
+    assert np.linalg.norm(closed_curves.residual(rc.mean)) <= 1e-12
     assert np.all(np.diff(rc.costs) <= 0)

@@ -11,13 +11,13 @@ from conftest import SAMPLES, SUBJECT16, needs_shared
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mocapgeo.manifold import closed as cc
+from mocapgeo.blending import blend as bl
+from mocapgeo.blending import mean as mn
+from mocapgeo.blending import quality as bq
+from mocapgeo.body.kinematics import world_positions
+from mocapgeo.manifold import closed as closed_curves
 from mocapgeo.manifold import curves, geodesic, sphere
 from mocapgeo.manifold import mean as km
-from mocapgeo.blending import blend as bl
-from mocapgeo.blending import quality as bq
-from mocapgeo.blending import mean as mn
-from mocapgeo.body.kinematics import world_positions
 
 #: frames of the windows of the sample walk used as a synthetic set
 WINDOW = 90
@@ -52,7 +52,7 @@ def _movements(motions, space, m):
         c = bl.match_turns(bl.resample_clip(clip, m), c0, c0.shape[1] - 1)
         smooth, _ = bl.split_detail(c, closed, bl.BlendOptions().detail_smoothing_s * m / clip.duration)
         q = curves.to_srv(smooth, closed).q
-        qs.append(cc.project(q) if closed else q)
+        qs.append(closed_curves.project(q) if closed else q)
     return np.stack(qs)
 
 

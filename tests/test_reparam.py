@@ -1,4 +1,4 @@
-"""Reparametrization, DP alignment and motion-space distances (helper reparam, MATH.md s.6)."""
+"""Reparametrization, DP alignment and motion-space distances (docs/geometry.md §6)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mocapgeo.manifold import _dp, curves, reparam, sphere
-from mocapgeo.manifold import closed as cc
+from mocapgeo.manifold import closed as closed_curves
 
 #: the accuracy the issue asks of d(c, c o phi) at M = 100 (radians), for every curve sampled
 #: from a continuous c o gamma, and on average
@@ -51,8 +51,8 @@ class SmoothCurve:
         """Unit SRV on m segments of c o gamma (gamma = identity by default)."""
         t = curves.sample_times(m if self.closed else m + 1, self.closed)
         c = self(t if gamma is None else gamma(t))
-        q, _ = curves.normalize(curves.srv(c, closed=self.closed))
-        return cc.project(q) if self.closed else q
+        q, _ = curves.unit_and_length(curves.srv(c, closed=self.closed))
+        return closed_curves.project(q) if self.closed else q
 
 
 def open_warp(a: float, k: int):
@@ -156,8 +156,8 @@ def test_closed_curve_stays_closed(seed, n, a, s):
     q = SmoothCurve(seed, n, closed=True).srv(64)
     grid = reparam.identity(64)
     out = reparam.warp(q, circle_map(a, 0.0)(grid), closed=True, shift=s)
-    assert np.linalg.norm(cc.residual(out)) <= 1e-12
-    assert np.linalg.norm(cc.residual(cc.project(out))) <= 1e-12
+    assert np.linalg.norm(closed_curves.residual(out)) <= 1e-12
+    assert np.linalg.norm(closed_curves.residual(closed_curves.project(out))) <= 1e-12
     # fractional shifts compose: s then -s returns to q up to discretization
     back = reparam.shift(reparam.shift(q, s), -s)
     assert float(sphere.distance(q, sphere.normalize(back))) <= 0.05
@@ -370,12 +370,12 @@ def test_alignment_is_what_it_says(seed, m, n, closed):
     al = reparam.align(b, g, closed=closed)
     assert np.array_equal(b, b0) and np.array_equal(g, g0)
     q = reparam.warp(reparam.prepare(g, closed).q, al.phi, closed=closed, shift=al.shift)
-    q = cc.project(q) if closed else sphere.normalize(q)
+    q = closed_curves.project(q) if closed else sphere.normalize(q)
     assert float(sphere.distance(q, al.q)) <= 1e-6
     assert abs(al.distance - float(sphere.distance(reparam.prepare(b, closed).q, al.q))) <= 1e-9
     assert 0.0 <= al.shift < 1.0 and (closed or al.shift == 0.0)
     if closed:
-        assert np.linalg.norm(cc.residual(al.q)) <= 1e-10
+        assert np.linalg.norm(closed_curves.residual(al.q)) <= 1e-10
 
 
 def test_bad_pairs_are_refused():
@@ -403,9 +403,10 @@ def test_geodesic_option():
 
 def _motion_srv(path, m: int, closed: bool) -> np.ndarray:
     from mocapgeo import io
+    from mocapgeo.library import motion_curves
 
-    curve = curves.resample(curves.motion_to_curve(io.load(path)), m, closed=closed)
-    q, _ = curves.normalize(curves.srv(curve, closed=closed))
+    curve = curves.resample(motion_curves.channel_curve(io.load(path)), m, closed=closed)
+    q, _ = curves.unit_and_length(curves.srv(curve, closed=closed))
     return q
 
 

@@ -10,13 +10,13 @@ from conftest import ROOT, SAMPLES, SUBJECT16, needs_shared, sample, sample_bvh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from mocapgeo.body.model import Skeleton
 from mocapgeo.errors import MocapError
 from mocapgeo.io import load
-from mocapgeo.manifold.curves import resample, srv
-from mocapgeo.library import dataset
+from mocapgeo.library import dataset, motion_curves
 from mocapgeo.library import distance as dist
-from mocapgeo.library.dataset import CurveOptions
-from mocapgeo.body.model import Skeleton
+from mocapgeo.library.motion_curves import CurveOptions
+from mocapgeo.manifold.curves import resample, srv
 
 #: agreement asked of two routes of the same path (heights)
 TOL = 1e-9
@@ -60,24 +60,24 @@ def scaled(motion, factor: float):
 @given(yaw=st.floats(-180, 180), dx=st.floats(-500, 500), dz=st.floats(-500, 500))
 def test_route_does_not_depend_on_where_and_which_way_the_take_starts(yaw, dx, dz):
     m = sample_bvh("16_15")
-    assert np.abs(dataset.route(moved(m, yaw, np.array([dx, dz]))) - dataset.route(m)).max() \
+    assert np.abs(motion_curves.route(moved(m, yaw, np.array([dx, dz]))) - motion_curves.route(m)).max() \
         < TOL * 1e3
 
 
 @pytest.mark.parametrize("take", SAMPLE_TAKES)
 def test_route_is_the_same_for_the_asf_take_and_its_bvh(take):
-    assert np.abs(dataset.route(sample(take)) - dataset.route(sample_bvh(take))).max() < 1e-6
+    assert np.abs(motion_curves.route(sample(take)) - motion_curves.route(sample_bvh(take))).max() < 1e-6
 
 
 @pytest.mark.parametrize("factor", [0.5, 2.54])
 def test_route_is_measured_in_skeleton_heights(factor):
     m = sample("16_15")
-    assert np.abs(dataset.route(scaled(m, factor)) - dataset.route(m)).max() < TOL
+    assert np.abs(motion_curves.route(scaled(m, factor)) - motion_curves.route(m)).max() < TOL
 
 
 def test_route_starts_at_zero_and_a_straight_walk_goes_forward():
-    r = dataset.route(sample("16_15"))
-    assert r.shape == (sample("16_15").n_frames, dataset.ROUTE_DIMS)
+    r = motion_curves.route(sample("16_15"))
+    assert r.shape == (sample("16_15").n_frames, motion_curves.ROUTE_DIMS)
     assert np.array_equal(r[0], [0.0, 0.0])
     forward, sideways = r[-1]
     assert forward > 2.0 and abs(sideways) < 0.2 * forward   # 2.7 heights, nearly straight
@@ -85,11 +85,11 @@ def test_route_starts_at_zero_and_a_straight_walk_goes_forward():
 
 def test_route_columns_end_the_curve_unweighted():
     m = sample("16_35")
-    plain = dataset.motion_curve(m, CurveOptions(30, route_weight=0))
-    with_r = dataset.motion_curve(m, CurveOptions(30, route_weight=3.0))
-    assert with_r.shape == (31, plain.shape[1] + dataset.ROUTE_DIMS)
-    assert np.array_equal(with_r[:, :-dataset.ROUTE_DIMS], plain)
-    assert np.allclose(with_r[:, -dataset.ROUTE_DIMS:], resample(dataset.route(m), 30),
+    plain = motion_curves.motion_curve(m, CurveOptions(30, route_weight=0))
+    with_r = motion_curves.motion_curve(m, CurveOptions(30, route_weight=3.0))
+    assert with_r.shape == (31, plain.shape[1] + motion_curves.ROUTE_DIMS)
+    assert np.array_equal(with_r[:, :-motion_curves.ROUTE_DIMS], plain)
+    assert np.allclose(with_r[:, -motion_curves.ROUTE_DIMS:], resample(motion_curves.route(m), 30),
                        rtol=0, atol=1e-12)
 
 
@@ -99,7 +99,7 @@ def test_route_term_adds_in_quadrature(metric):
     w = 0.7
     with_r = dist.distance_matrix(SAMPLE_FILES, dist.options(metric, 30, route_weight=w))
     plain = dist.distance_matrix(SAMPLE_FILES, dist.options(metric, 30, route_weight=0))
-    q = [srv(resample(dataset.route(sample(t)), 30)) for t in SAMPLE_TAKES]
+    q = [srv(resample(motion_curves.route(sample(t)), 30)) for t in SAMPLE_TAKES]
     for i in range(3):
         for j in range(3):
             d_route = np.sqrt(np.mean(np.sum((q[i] - q[j]) ** 2, axis=1)))
@@ -112,14 +112,14 @@ def test_route_term_adds_in_quadrature(metric):
 def test_route_weight_is_part_of_every_key_checked_and_defaulted():
     a, b = CurveOptions(50), CurveOptions(50, route_weight=1.0)
     assert dataset.content_key("f", "s", a) != dataset.content_key("f", "s", b)
-    assert dist.options("shape").curve.route_weight == dataset.DEFAULT_ROUTE_WEIGHT > 0
-    assert dist.options("closed").curve.route_weight == dataset.DEFAULT_ROUTE_WEIGHT
+    assert dist.options("shape").curve.route_weight == motion_curves.DEFAULT_ROUTE_WEIGHT > 0
+    assert dist.options("closed").curve.route_weight == motion_curves.DEFAULT_ROUTE_WEIGHT
     assert dist.options("l2").curve.route_weight == 0.0
     for bad in (-1.0, float("nan"), float("inf")):
-        with pytest.raises(MocapError, match="--route-weight"):
+        with pytest.raises(MocapError, match="route_weight"):
             CurveOptions(50, route_weight=bad)
     with pytest.raises(MocapError, match="no route columns"):
-        dataset.prepare(np.zeros((2, 9, dataset.ROUTE_DIMS)), "open", route_weight=1.0)
+        dataset.metric_data(np.zeros((2, 9, motion_curves.ROUTE_DIMS)), "open", route_weight=1.0)
 
 
 @needs_shared
@@ -131,7 +131,7 @@ def test_subject16_routes_follow_the_labels():
     fine = read_labels(read_text(str(ROOT / "data" / "labels" / "subject16_fine.tsv")))
     for name in ("16_15", "16_17", "16_19", "16_33", "16_43", "16_57"):
         m = load(str(SUBJECT16 / f"{name}.amc"))
-        r = dataset.route(m)
+        r = motion_curves.route(m)
         tail = r[-max(2, m.n_frames // 10):]
         travel = tail[-1] - tail[0]
         angle = np.degrees(np.arctan2(abs(travel[1]), travel[0]))
@@ -161,8 +161,8 @@ def test_subject16_route_term_tells_the_paths_apart():
     """Walks and runs that go straight, veer, turn or stop (two takes each, one direction):
     with the route term every take's nearest neighbour shares its fine label."""
     from mocapgeo.io import read_text
-    from mocapgeo.library.evaluate import nn1_accuracy
     from mocapgeo.io.labels import match_labels, read_labels
+    from mocapgeo.library.evaluate import nn1_accuracy
 
     takes = ("16_15", "16_16", "16_17", "16_18", "16_11", "16_12", "16_33", "16_34",
              "16_35", "16_36", "16_37", "16_38", "16_41", "16_42", "16_08", "16_57")

@@ -1,4 +1,5 @@
-"""Blending two motions along a geodesic of animation curves (paper Sec. 4.2, MATH.md s.7).
+"""Blending two motions along a geodesic of animation curves (paper Sec. 4.2,
+docs/geometry.md §7).
 
 Pipeline (:func:`blend`):
 
@@ -8,9 +9,10 @@ Pipeline (:func:`blend`):
    root track (:mod:`mocapgeo.blending.rootblend`).
    Curve = joint rotations (radians, unwrapped) + the root's tilt (its rotation without
    heading) + root height / (skeleton height x ``height_per_radian``): root height is blended
-   like an angle (settings: :class:`BlendOptions`).  B's angle columns are moved by whole turns to lie within half a turn of A's.
-2. **Curves.**  Time is rescaled to [0, 1] (MATH.md s.2): both curves are resampled to the same
-   M segments (default: A's own, so s = 0 gives A back exactly) and split into their movement
+   like an angle (settings: :class:`BlendOptions`).  B's angle columns are moved by whole
+   turns to lie within half a turn of A's.
+2. **Curves.**  Time is rescaled to [0, 1] (docs/geometry.md §2): both curves are resampled
+   to the same M segments (default: A's own, so s = 0 gives A back exactly) and split into their movement
    (Gaussian low-pass, ``detail_smoothing_s``) and the detail above it (capture noise); the
    movement is SRV-mapped and normalized (:func:`split_detail` says why).
 3. **Geodesic.**  ``open``: slerp on C^o.  ``closed``: both SRVs projected onto C^c, then the
@@ -39,12 +41,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from mocapgeo.errors import MocapError
-from mocapgeo.manifold import curves
 from mocapgeo.blending import rootblend
 from mocapgeo.blending.quality import body_height
 from mocapgeo.body.kinematics import GROUND
 from mocapgeo.body.model import Motion, Skeleton
+from mocapgeo.errors import MocapError
+from mocapgeo.manifold import curves
 
 SPACES = ("open", "closed", "shape")
 #: how the two curves are joined: along the geometry of ``space``, mixed linearly at equal
@@ -168,9 +170,9 @@ def make_clip(motion: Motion, start: int = 0, stop: int | None = None, *, closed
     scale = body_height(motion.skeleton) * options.height_per_radian
     if rooted:
         if closed and stop < motion.n_frames:
-            track = rootblend.split_root(motion, np.arange(start, stop + 1), closed=True)
+            track = rootblend.root_track(motion, np.arange(start, stop + 1), closed=True)
         else:
-            track = rootblend.split_root(motion, frames, closed=False)
+            track = rootblend.root_track(motion, frames, closed=False)
             if closed:
                 track = _extend_cycle(track)
         parts += [track.tilt[:len(frames)], track.height[:len(frames), None] / scale]
@@ -322,7 +324,7 @@ def point_on_path(path: np.ndarray, s: float, closed: bool) -> np.ndarray:
     """Geodesic point at s from path points alpha(j/K): exact on the grid, else the slerp of
     the neighbours (projected onto C^c when closed); outside [0, 1] it extrapolates the end
     segment."""
-    from mocapgeo.manifold import closed as cc
+    from mocapgeo.manifold import closed as closed_curves
     from mocapgeo.manifold import sphere
 
     k = len(path) - 1
@@ -332,7 +334,7 @@ def point_on_path(path: np.ndarray, s: float, closed: bool) -> np.ndarray:
         return path[j].copy()
     j = min(max(math.floor(x), 0), k - 1)
     q = sphere.slerp(path[j], path[j + 1], x - j)
-    return cc.project(q) if closed else q
+    return closed_curves.project(q) if closed else q
 
 
 def match_turns(c: np.ndarray, ref: np.ndarray, n_angles: int) -> np.ndarray:
@@ -408,7 +410,7 @@ def geometry(a: Clip, b: Clip, space: str, m: int, s_values, *, method: str = "g
     method: one of :data:`METHODS`: 'geodesic', 'linear' (plain linear mix, no alignment) or
     'linear-aligned' (linear mix of A and B read at its shape-space aligned times, with the
     same clock as a geodesic blend: a registration-curve blend, for comparison)."""
-    from mocapgeo.manifold import closed as cc
+    from mocapgeo.manifold import closed as closed_curves
     from mocapgeo.manifold import geodesic, reparam, sphere
 
     _check_choice("space", space, SPACES)
@@ -434,17 +436,16 @@ def geometry(a: Clip, b: Clip, space: str, m: int, s_values, *, method: str = "g
     sb = clip_srv(smooth_b, closed, b)
     qa, qb = sa.q, sb.q
     if closed:
-        qa, pa = cc.project(qa, info=True)
-        qb, pb = cc.project(qb, info=True)
+        qa, pa = closed_curves.project(qa, info=True)
+        qb, pb = closed_curves.project(qb, info=True)
         info["projection_residual"] = max(pa["residual"], pb["residual"])
     if space == "shape":
         # the warp is found on the raw curves: their sharp events (a foot striking the
-        # ground) fix the gait phase; aligning the smooth parts moves 16_31 / 16_55 by 0.07
-        # periods and doubles the foot skating of its s = 0.5 blend
-        phi, shift, d_dp = smooth_alignment(cc.project(clip_srv(ca, True, a).q),
-                                            cc.project(clip_srv(cb, True, b).q),
+        # ground) fix the gait phase (docs/results/blend.md, "Alignment on the raw curves")
+        phi, shift, d_dp = smooth_alignment(closed_curves.project(clip_srv(ca, True, a).q),
+                                            closed_curves.project(clip_srv(cb, True, b).q),
                                             warp_smoothing=options.warp_smoothing)
-        q_al = cc.project(reparam.warp(qb, phi, closed=True, shift=shift))
+        q_al = closed_curves.project(reparam.warp(qb, phi, closed=True, shift=shift))
         info["alignment"] = {"shift": shift, "distance_before": float(sphere.distance(qa, qb)),
                              "distance_dp": d_dp,
                              "distance_after": float(sphere.distance(qa, q_al))}
@@ -480,12 +481,12 @@ def split_detail(c: np.ndarray, closed: bool, sigma: float) -> tuple[np.ndarray,
     (periodic for loops) and the rest, smooth + detail = c.
 
     The SRV map sees capture noise as shape: q = v / sqrt|v| weighs small fast wiggles
-    strongly, so on raw takes noise that the two takes do not share makes them look far apart
-    (16_15 / 16_35 aligned: 1.38 rad raw, 1.13 low-passed at 1/60 s).  A point of the sphere
-    geodesic at angle theta from its ends keeps what they share at 1/cos(theta/2) of the
-    chord (1.30 at 1.38 rad), so the blend moves more than its inputs would at its pace, and
-    it keeps the unshared noise at full energy where averaging halves it.  The geometry works
-    on the smooth part; the detail is mixed linearly, as averaging suits noise.
+    strongly, so on raw takes noise that the two takes do not share makes them look far apart.
+    A point of the sphere geodesic at angle theta from its ends keeps what they share at
+    1/cos(theta/2) of the chord, so the blend moves more than its inputs would at its pace,
+    and it keeps the unshared noise at full energy where averaging halves it.  The geometry
+    works on the smooth part; the detail is mixed linearly, as averaging suits noise
+    (docs/results/blend.md, "Movement and detail").
     """
     if sigma < MIN_DETAIL_SIGMA:
         return np.array(c), np.zeros_like(c)
@@ -556,12 +557,10 @@ def blend_curve(g: Geometry, s: float, *, method: str = "geodesic",
     point's departure from the mix of the movements, low-passed like the split
     (``options.detail_smoothing_s`` at the blend's duration).  The SRV map is nonlinear, so the
     geodesic between two band-limited movements is not band-limited: where a walk's and a
-    run's knee speeds differ it sharpens the knee's swing (16_22 / 16_46 at s = 0.5: the
-    lower legs 1.3-1.45x as jerky as the registration linear mix of the same aligned
-    curves, at 1.2x their speed; with the knee angle mixed linearly instead, the whole
-    blend's dimensionless jerk fell to that of the linear mix).  What the geometry adds
-    above the movement band is of this kind, so the band above is mixed linearly, like the
-    detail; s = 0 and 1 stay exact (the departure is 0 there).
+    run's knee speeds differ it sharpens the knee's swing (docs/results/blend.md, "Band
+    limit").  What the geometry adds above the movement band is of this kind, so the band
+    above is mixed linearly, like the detail; s = 0 and 1 stay exact (the departure is 0
+    there).
     """
     from mocapgeo.manifold import sphere
 
@@ -710,14 +709,15 @@ def matched_cycles(a: Motion, b: Motion, *, cache: dict | None = None,
                    ) -> tuple[Cycle | None, Cycle | None, dict]:
     """Loops of a and b with matching cycle counts: of the pairs (k_a, k_b) in
     ``options.cycle_pairs`` that both takes hold, the one with the smallest shape-space
-    distance between the loops (on a coarse grid of ``options.match_samples``).  cache: a dict kept between calls
-    (keys (motion id, cycles)) so that a take shared by several calls is looped once.
+    distance between the loops (on a coarse grid of ``options.match_samples``).  cache: a
+    dict kept between calls (keys (motion id, cycles)) so that a take shared by several calls
+    is looped once.
 
     A detected period is sometimes two gait cycles (a veering walk) and sometimes one: one
     cycle against two would have to be warped stride onto strides; the distance tells.
     Returns (cycle of a, cycle of b, {"ka:kb": distance}); a cycle is None if not found.
     """
-    from mocapgeo.manifold import closed as cc
+    from mocapgeo.manifold import closed as closed_curves
     from mocapgeo.manifold import reparam
 
     cache = {} if cache is None else cache
@@ -735,11 +735,11 @@ def matched_cycles(a: Motion, b: Motion, *, cache: dict | None = None,
         clip_a = make_clip(ca.loop, 0, ca.n_frames, closed=True, options=options)
         clip_b = make_clip(cb.loop, 0, cb.n_frames, closed=True, options=options)
         m = min(options.match_samples, clip_a.n_frames)
-        qa = cc.project(clip_srv(resample_clip(clip_a, m), True, clip_a).q)
+        qa = closed_curves.project(clip_srv(resample_clip(clip_a, m), True, clip_a).q)
         cbm = resample_clip(clip_b, m)
         n_angles = cbm.shape[1] - (1 if clip_b.root is not None else 0)
         qb = clip_srv(match_turns(cbm, resample_clip(clip_a, m), n_angles), True, clip_b).q
-        d = float(reparam.align(qa, cc.project(qb), closed=True).distance)
+        d = float(reparam.align(qa, closed_curves.project(qb), closed=True).distance)
         tried[f"{ka}:{kb}"] = d
         if best is None or d < best[0]:
             best = (d, ca, cb)

@@ -25,11 +25,11 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from mocapgeo.errors import MocapError
-from mocapgeo.manifold import curves
 from mocapgeo.blending import blend as bl
 from mocapgeo.blending import rootblend
 from mocapgeo.body.model import Motion
+from mocapgeo.errors import MocapError
+from mocapgeo.manifold import curves
 
 #: a blend's settings, but (cycles of the first take, cycles of another) tried when
 #: matching cycle counts: one cycle of the first take, one or two of each other
@@ -132,7 +132,7 @@ def mean_motion(motions: list[Motion], weights=None, *, space: str = "open",
     raw curves, no detail split).  The report's distances are those of the mean to the
     inputs' movements.
     """
-    from mocapgeo.manifold import closed as cc
+    from mocapgeo.manifold import closed as closed_curves
     from mocapgeo.manifold import mean as km
     from mocapgeo.manifold import reparam
 
@@ -157,7 +157,7 @@ def mean_motion(motions: list[Motion], weights=None, *, space: str = "open",
     srvs = [bl.clip_srv(smooth, closed, clip) for (smooth, _), clip in zip(parts, clips)]
     qs = np.stack([s.q for s in srvs])
     if closed:
-        qs = cc.project(qs)
+        qs = closed_curves.project(qs)
     if space == "shape":
         res = km.aligned_mean(qs, w, closed=True,
                               align=lambda mu, q: _aligned_q(mu, q, options.warp_smoothing))
@@ -212,11 +212,11 @@ def mean_motion(motions: list[Motion], weights=None, *, space: str = "open",
 def _aligned_q(mu: np.ndarray, q: np.ndarray, warp_smoothing: float) -> np.ndarray:
     """q reparametrized by ``blend.smooth_alignment`` onto mu, unit and closed: the Karcher
     mean averages smoothly warped curves (the raw DP warp's kinks would be speed jumps)."""
-    from mocapgeo.manifold import closed as cc
+    from mocapgeo.manifold import closed as closed_curves
     from mocapgeo.manifold import reparam
 
     phi, sh, _ = bl.smooth_alignment(mu, q, warp_smoothing=warp_smoothing)
-    return cc.project(reparam.warp(q, phi, closed=True, shift=sh))
+    return closed_curves.project(reparam.warp(q, phi, closed=True, shift=sh))
 
 
 def _clip_time(phi: np.ndarray, shift: float):

@@ -12,13 +12,11 @@ at the blended speed and turns at the blended rate ("root motion that fits the l
 
 The local frame is not the pelvis itself but its *travel heading* ``frame``: psi low-passed
 over ``HEADING_SMOOTHING_S`` (periodic after removing the per-cycle turn for a cycle).  The
-pelvis yaws back and forth by 8-17 degrees (peak to peak, CMU subject 16) every gait cycle,
-differently in a walk and a run; measured in the pelvis frame a straight path wiggles with
-that yaw, and two such wiggles mixed at aligned times and integrated with the mixed yaw do not
-cancel: two straight walks with opposite yaw blended into a root whose forward speed rippled
-by 1 - cos(yaw) (13 % at 30 degrees).  In the travel frame the local path of a straight walk
-is a straight line, so mixing it is mixing the travel.  (On the walk/run pairs of
-``bench/blend.py`` this changed the blends' jerk by 1-2 % only.)
+pelvis yaws back and forth every gait cycle, differently in a walk and a run; measured in the
+pelvis frame a straight path wiggles with that yaw, and two such wiggles mixed at aligned
+times and integrated with the mixed yaw do not cancel: the forward speed ripples by
+1 - cos(yaw).  In the travel frame the local path of a straight walk is a straight line, so
+mixing it is mixing the travel (docs/results/blend.md, "Travel heading").
 
 For a cycle (closed clip) the track holds one extra sample: frame F, the pose that follows the
 last one; the local steps are periodic, so P and psi extend beyond one period by adding the
@@ -127,7 +125,7 @@ def root_columns(motion: Motion) -> tuple[np.ndarray, np.ndarray]:
     return rot, np.array([pos["x"], pos["y"], pos["z"]], np.intp)
 
 
-def split_root(motion: Motion, frames: np.ndarray | None = None, closed: bool = False
+def root_track(motion: Motion, frames: np.ndarray | None = None, closed: bool = False
                ) -> RootTrack:
     """The root track of ``motion`` at frame indices ``frames`` (default: all).
 

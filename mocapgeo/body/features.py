@@ -11,7 +11,7 @@ times angle, radians, in the parent's rest frame) is the feature:
     feature_names(skeleton, joints) -> ['lfemur.x', ...]   3 per joint
     rotation_vectors(rotations) -> (F, 3)            continuous in time (consistent quaternion sign)
     joint_rotation_vectors(motion, joints) -> (F, 3 J)   the features of a motion
-    euler_angles(local, euler, axis, reference) -> (F, 3)   the inverse: channel values of L
+    joint_channels(local, euler, axis, reference) -> (F, 3) the inverse: channel values of L
 
 For a rotation about one axis with C = I the feature is that axis' Euler angle (to first
 order for small rotations about several axes); for a 1-dof joint the vector stays on the
@@ -105,7 +105,7 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def euler_angles(local: Rotation, euler: str, axis: np.ndarray | None = None,
+def joint_channels(local: Rotation, euler: str, axis: np.ndarray | None = None,
                  reference: np.ndarray | None = None) -> np.ndarray:
     """(F, 3) radians: the Euler channel values E of a 3-dof joint with ``axis`` C (3, 3) whose
     local rotations are ``local`` (F,): E = C^-1 L C decomposed in the scipy sequence ``euler``.
@@ -116,7 +116,7 @@ def euler_angles(local: Rotation, euler: str, axis: np.ndarray | None = None,
     :func:`mocapgeo.body.kinematics.local_rotations` for 3-dof joints.
     """
     if len(euler) != 3:
-        raise ValueError(f"euler_angles needs a 3-axis sequence, not {euler!r}")
+        raise ValueError(f"joint_channels needs a 3-axis sequence, not {euler!r}")
     e = local
     if axis is not None and not np.array_equal(axis, np.eye(3)):
         c = Rotation.from_matrix(axis)

@@ -191,7 +191,8 @@ class Motion:
                        source=self.source if source is None else source)
 
     def angles(self, columns: Iterable[int] | None = None, unwrap: bool = True) -> np.ndarray:
-        """(F, k) rotation columns in radians, unwrapped along time (MATH.md s.1) by default."""
+        """(F, k) rotation columns in radians, unwrapped along time by default
+        (docs/geometry.md §1)."""
         cols = self.skeleton.rotation_columns() if columns is None else np.asarray(
             list(columns), dtype=np.intp)
         a = self.frames[:, cols]

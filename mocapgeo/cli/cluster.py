@@ -9,7 +9,7 @@ import click
 from mocapgeo.cli.common import FiniteFloat, reporter, verbosity_options
 from mocapgeo.cli.distance import distance_options
 
-#: the default linkage (chosen on subject 16, see docs/sections/cluster.md)
+#: the default linkage (chosen on subject 16: README.md, "Default linkage")
 DEFAULT_METHOD = "average"
 #: extensions read as a distance matrix rather than as motions
 MATRIX_EXTENSIONS = (".csv", ".json")

@@ -15,7 +15,7 @@ from mocapgeo.cli.common import (
 )
 
 METRIC_CHOICES = ("l2", "open", "closed", "shape")
-#: default --heading-weight and --route-weight of the SRV metrics (mocapgeo.library.dataset's
+#: default --heading-weight and --route-weight of the SRV metrics (mocapgeo.library.motion_curves'
 #: DEFAULT_HEADING_WEIGHT and DEFAULT_ROUTE_WEIGHT; repeated here so that --help imports no
 #: numpy; a test checks they agree)
 HEADING_DEFAULT = 5.0
@@ -164,6 +164,7 @@ def index(inputs, samples, channels, root_weight, heading_weight, route_weight, 
     from mocapgeo.cli.common import expand_inputs
     from mocapgeo.errors import MocapError
     from mocapgeo.library import dataset
+    from mocapgeo.library import motion_curves as mcurves
 
     rep = reporter(quiet, verbose)
     if not output.lower().endswith(".npz"):
@@ -171,11 +172,11 @@ def index(inputs, samples, channels, root_weight, heading_weight, route_weight, 
     paths = [p for p in expand_inputs(inputs) if p != "-"]
     if not paths:
         raise MocapError("no motion files given")
-    opts = dataset.CurveOptions(samples, channels or dataset.DEFAULT_CHANNELS, root_weight,
-                                dataset.DEFAULT_HEADING_WEIGHT if heading_weight is None
+    opts = mcurves.CurveOptions(samples, channels or mcurves.DEFAULT_CHANNELS, root_weight,
+                                mcurves.DEFAULT_HEADING_WEIGHT if heading_weight is None
                                 else heading_weight,
-                                dataset.DEFAULT_ROUTE_WEIGHT if route_weight is None
-                                else route_weight, features or dataset.DEFAULT_FEATURES)
+                                mcurves.DEFAULT_ROUTE_WEIGHT if route_weight is None
+                                else route_weight, features or mcurves.DEFAULT_FEATURES)
     old = None
     if os.path.exists(output):
         try:

@@ -28,7 +28,7 @@ def format_of(path: str, fmt: str | None = None) -> str:
     ext = os.path.splitext(str(path))[1].lower().lstrip(".")
     if ext not in FORMATS:
         raise MocapError(f"cannot tell the format from the extension {('.' + ext) if ext else '(none)'}"
-                         f" (use .bvh or .amc, or --format)", path)
+                         f" (use .bvh or .amc, or give the format)", path)
     return ext
 
 
@@ -114,9 +114,9 @@ def find_asf(amc_path: str) -> str:
     if len(asfs) == 1:
         return os.path.join(folder, asfs[0])
     if not asfs:
-        raise MocapError("no skeleton: no .asf beside it (give one with --asf)", amc_path)
+        raise MocapError("no skeleton: no .asf beside it (give one: asf)", amc_path)
     raise MocapError(f"no skeleton: {subject}.asf is not beside it and {len(asfs)} .asf files are"
-                     " (choose one with --asf)", amc_path)
+                     " (choose one: asf)", amc_path)
 
 
 def load(path: str, asf=None):
@@ -133,9 +133,9 @@ def load(path: str, asf=None):
             return read_bvh(text, "<stdin>")
         if asf is None:
             raise MocapError("standard input is not BVH; for AMC on stdin give the skeleton"
-                             " with --asf", "<stdin>", 1)
-        from mocapgeo.io.amc import read_amc
+                             " (asf)", "<stdin>", 1)
         from mocapgeo.body.model import Skeleton
+        from mocapgeo.io.amc import read_amc
 
         skel = asf if isinstance(asf, Skeleton) else load_skeleton(asf)
         return read_amc(text, skel, "<stdin>")
@@ -145,8 +145,8 @@ def load(path: str, asf=None):
 
         return read_bvh(read_text(path), path)
     if ext == ".amc":
-        from mocapgeo.io.amc import read_amc
         from mocapgeo.body.model import Skeleton
+        from mocapgeo.io.amc import read_amc
 
         skel = asf if isinstance(asf, Skeleton) else load_skeleton(asf or find_asf(path))
         return read_amc(read_text(path), skel, path)

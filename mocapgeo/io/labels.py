@@ -1,39 +1,22 @@
-"""Ground-truth labels of motions: the ``name<TAB>label`` TSV, and subject 16's labels.
+"""Ground-truth labels of motions: the ``name<TAB>label`` TSV.
 
     read_labels(text, path)              {name: label} from a labels TSV
     write_labels(mapping)                the TSV text (header ``name<TAB>label``, sorted names)
     match_labels(names, mapping, path)   one label per motion name (matched by name or stem)
-    subject16_labels(text, path)         ({trial: coarse}, {trial: fine}) from DESCRIPTIONS.tsv
 
 Labels TSV: one ``name<TAB>label`` per line; an optional first line ``name<TAB>label``;
 blank lines and lines starting with ``#`` are ignored. A name is a motion's file name with or
 without its extension (``16_01`` or ``16_01.amc``).
-
-Subject 16 (CMU): coarse labels ``jump``, ``run`` (run and run/jog), ``walk``; fine labels
-``jump`` and, for walks and runs, the gait and the path: ``walk-straight``, ``walk-veer``,
-``walk-turn`` (90-degree turn), ``walk-stop`` and the same four for ``run``. Left and right
-are merged. Run ``python -m mocapgeo.io.labels DESCRIPTIONS.tsv OUTDIR`` to (re)write
-``OUTDIR/subject16.tsv`` and ``OUTDIR/subject16_fine.tsv``.
 """
 
 from __future__ import annotations
 
 import os
-import sys
 from collections.abc import Mapping, Sequence
 
 from mocapgeo.errors import MocapError
 
 HEADER = ("name", "label")
-#: first line of a DESCRIPTIONS.tsv
-DESCRIPTIONS_HEADER = ("trial", "description")
-
-#: (word in the description, path label), first match wins; else PATH_DEFAULT
-PATH_WORDS = (("stop", "stop"), ("90-degree", "turn"), ("veer", "veer"))
-PATH_DEFAULT = "straight"
-#: first line of the generated label files
-GENERATED = ("CMU subject 16, from DESCRIPTIONS.tsv by: python -m mocapgeo.io.labels "
-             "DESCRIPTIONS.tsv OUTDIR")
 
 
 def read_labels(text: str, path: str | None = None) -> dict[str, str]:
@@ -101,71 +84,3 @@ def match_labels(names: Sequence[str], mapping: Mapping[str, str],
                                          else "")
         raise MocapError(f"no label for {len(missing)} of {len(names)} motions: {shown}", path)
     return out
-
-
-def _descriptions(text: str, path: str | None) -> dict[str, str]:
-    """{trial: description} of a CMU DESCRIPTIONS.tsv."""
-    out: dict[str, str] = {}
-    for number, raw in enumerate(text.splitlines(), start=1):
-        if not raw.strip():
-            continue
-        fields = raw.split("\t")
-        if number == 1 and tuple(f.strip().lower() for f in fields[:2]) == DESCRIPTIONS_HEADER:
-            continue
-        if len(fields) < 2 or not fields[0].strip():
-            raise MocapError("expected 'trial<TAB>description'", path, number)
-        out[fields[0].strip()] = fields[1].strip().lower()
-    if not out:
-        raise MocapError("no trials in the file", path)
-    return out
-
-
-def describe(description: str) -> tuple[str, str]:
-    """(coarse, fine) labels of one CMU subject-16 description, e.g. 'run/jog, veer left'
-    -> ('run', 'run-veer'); ValueError if it is not a jump, run or walk."""
-    d = description.lower()
-    if "jump" in d:
-        return "jump", "jump"
-    if "run" in d:
-        gait = "run"
-    elif "walk" in d:
-        gait = "walk"
-    else:
-        raise ValueError(f"not a jump, run or walk: {description!r}")
-    route = next((label for word, label in PATH_WORDS if word in d), PATH_DEFAULT)
-    return gait, f"{gait}-{route}"
-
-
-def subject16_labels(text: str, path: str | None = None) -> tuple[dict[str, str], dict[str, str]]:
-    """({trial: coarse label}, {trial: fine label}) from the text of DESCRIPTIONS.tsv."""
-    coarse, fine = {}, {}
-    for trial, description in _descriptions(text, path).items():
-        try:
-            coarse[trial], fine[trial] = describe(description)
-        except ValueError as e:
-            raise MocapError(f"{trial}: {e}", path) from None
-    return coarse, fine
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m mocapgeo.io.labels DESCRIPTIONS.tsv OUTDIR``: write the two label files."""
-    from mocapgeo.io import read_text
-    from mocapgeo.io.atomic import write_text
-
-    args = list(sys.argv[1:] if argv is None else argv)
-    if len(args) != 2:
-        sys.stderr.write("usage: python -m mocapgeo.io.labels DESCRIPTIONS.tsv OUTDIR\n")
-        return 2
-    source, outdir = args
-    try:
-        coarse, fine = subject16_labels(read_text(source), source)
-    except MocapError as e:
-        sys.stderr.write(f"mocapgeo: {e}\n")
-        return 1
-    write_text(os.path.join(outdir, "subject16.tsv"), write_labels(coarse, GENERATED))
-    write_text(os.path.join(outdir, "subject16_fine.tsv"), write_labels(fine, GENERATED))
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -95,7 +95,7 @@ def matrix_format(path: str, fmt_name: str | None = None) -> str:
     ext = os.path.splitext(str(path))[1].lower().lstrip(".")
     if ext not in MATRIX_FORMATS:
         raise MocapError("cannot tell the format from the extension"
-                         f" {('.' + ext) if ext else '(none)'} (use .csv or .json, or --format)",
+                         f" {('.' + ext) if ext else '(none)'} (use .csv or .json, or give the format)",
                          path)
     return ext
 

@@ -74,7 +74,7 @@ def check_address(scheduler: str) -> str:
     """``scheduler`` if it is 'local' or looks like a scheduler address, else MocapError."""
     if scheduler == LOCAL or ADDRESS.match(scheduler):
         return scheduler
-    raise MocapError(f"--scheduler must be 'local' or a Dask scheduler address such as "
+    raise MocapError(f"the scheduler must be 'local' or a Dask scheduler address such as "
                      f"tcp://HOST:8786, not {scheduler!r}")
 
 
@@ -82,7 +82,7 @@ def _import_distributed():
     try:
         import distributed
     except ImportError:
-        raise MocapError("--scheduler needs dask.distributed: pip install "
+        raise MocapError("a Dask scheduler needs dask.distributed: pip install "
                          "'mocapgeo[distributed]'") from None
     return distributed
 
@@ -218,7 +218,7 @@ def run_pairs(prepared, pairs: np.ndarray, metric: str, scheduler: str, jobs: in
               client=None) -> np.ndarray:
     """Distances of ``pairs`` (P, 2) (indices into ``prepared``, canonical order) on Dask.
 
-    prepared: from :func:`mocapgeo.library.dataset.prepare`; scheduler: 'local' (a LocalCluster
+    prepared: from :func:`mocapgeo.library.dataset.metric_data`; scheduler: 'local' (a LocalCluster
     of ``jobs`` workers) or an address; on_block(rows, (values, failures)) is called in this
     process as each block completes, rows (B,) indexing ``pairs``, failures [(row in block,
     message)] as from pair_block.  block: pairs per block (skips the probe), default by the
@@ -244,7 +244,7 @@ def run_pairs(prepared, pairs: np.ndarray, metric: str, scheduler: str, jobs: in
 
 
 def _stopped(why: str) -> str:
-    return f"{why}; the blocks finished so far are kept in the --cache, if one is given"
+    return f"{why}; the blocks finished so far are kept in the pair cache, if one is given"
 
 
 def _lost(why: str) -> str:

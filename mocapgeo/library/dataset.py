@@ -1,36 +1,18 @@
-"""A set of motions as prepared curves: parse, select channels, resample to M, prepare per metric.
+"""A set of motions as curves: load, make each one's curve, per-metric data, the index file.
 
-    CurveOptions(samples, channels, root_weight, heading_weight, route_weight, features)
-                                             what a curve is made of (part of every cache key)
-    heading(motion) -> (F,)                  the root's heading about the vertical, unwrapped
-    route(motion) -> (F, 2)                  the root's path on the ground, start frame, heights
     CurveSet                                 names, file sha256s, content keys, curves (N, M+1, n)
     load_set(paths, options, ...) -> CurveSet
-    prepare(curves, metric, route_weight) -> (N, ...) or Routed
+    metric_data(curves, metric, route_weight) -> (N, ...) or Routed
                                              per-metric arrays that the pair functions read
     save_index(cs, path) / load_index(path)  the ``mocapgeo index`` file (.npz, no pickle)
 
-A curve is the motion's angle channels in radians, unwrapped (MATH.md s.1), resampled on the
-rescaled time axis [0, 1] to M + 1 points (M segments), so that clips of any length and frame
-rate compare on the same grid.  Root translation enters only through the route (below).
-
-With ``heading_weight`` > 0 the curve gets one more column: the root's heading (its yaw about
-the vertical ``kinematics.UP``), computed from the root's world rotation by forward kinematics, so it
-means the same whatever Euler convention the file uses (ASF extrinsic xyz, BVH ZXY, YXZ, ...).
-The heading of a rotation R is the angle h of the rotation about the vertical nearest to R
-(chordal / Frobenius distance): h = atan2(R_xz - R_zx, R_xx + R_zz) for y up.  That is the
-angle of the sum of the root's local z axis projected on the ground and its local x axis
-projected and turned by -90 degrees, so it stays defined when either axis tilts to vertical
-(it is undefined only for a body upside down and turned half round, a measure-zero set).
-
-With ``route_weight`` > 0 the curve ends with ``ROUTE_DIMS`` more columns: the :func:`route`,
-the path of the root on the ground from its first frame, turned so that the initial heading
-points forward and divided by the skeleton's height.  It is compared apart from the rest
-(:func:`prepare`, :class:`Routed`): the distance of two motions is
-sqrt(d(rest)^2 + (route_weight * d_route)^2), d_route the L2 distance of the routes' SRVs (the
-elastic distance of the two paths, translation removed, no warp).  So where a take starts,
-which way it faces and how tall the actor is do not matter, and the route does not share the
-unit normalisation of the joint curves (which would trade the gait for the path).
+Each motion's curve is :func:`mocapgeo.library.motion_curves.motion_curve` of its
+:class:`~mocapgeo.library.motion_curves.CurveOptions` (part of every cache key).  The route
+columns are compared apart from the rest (:func:`metric_data`, :class:`Routed`): the distance
+of two motions is sqrt(d(rest)^2 + (route_weight * d_route)^2), d_route the L2 distance of the
+routes' SRVs (the elastic distance of the two paths, translation removed, no warp).  So where
+a take starts, which way it faces and how tall the actor is do not matter, and the route does
+not share the unit normalisation of the joint curves (which would trade the gait for the path).
 """
 
 from __future__ import annotations
@@ -40,27 +22,13 @@ import os
 import zipfile
 import zlib
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
 from mocapgeo.errors import MocapError
+from mocapgeo.library.motion_curves import ROUTE_DIMS, CurveOptions, motion_curve
 
-#: channel selections: joint rotations only, or with the root's rotation
-CHANNELS = ("joints", "rotations")
-#: what a joint contributes: its Euler channels as the file has them, or the rotation vector of
-#: its local rotation C E C^-1 (convention-free: mocapgeo.body.features)
-FEATURES = ("euler", "rotvec")
-#: default joint features of the SRV metrics and the index: rotvec scores as euler does on
-#: subject 16 and is exactly the same for any ASF calibration (axis) or Euler order, as another
-#: subject's files have (bench/experiments/cross_subject.py); l2 keeps the paper's Euler angles
-DEFAULT_FEATURES = "rotvec"
-#: default number of segments of the resampled curves (the paper's scale)
-DEFAULT_SAMPLES = 100
-#: fewest segments a curve may have (the DP warp and the FFT shift need a few)
-MIN_SAMPLES = 8
-#: fewest frames a motion must have to make a curve
-MIN_FRAMES = 2
 #: largest closure residual |G(q)| accepted after projecting onto C^c
 CLOSURE_TOL = 1e-8
 #: most an index's curves may shrink when compressed: curves of real motions compress about
@@ -68,69 +36,8 @@ CLOSURE_TOL = 1e-8
 MAX_CURVES_COMPRESSION = 20
 #: tag and layout version of the index file; bump when its arrays change meaning
 INDEX_TAG = "mocapgeo-index-3"
-#: default channel selection: joint rotations; the root's Euler channels are convention-specific,
-#: its heading column (below) carries the turn instead (bench/experiments/subject16_heading.py)
-DEFAULT_CHANNELS = "joints"
-#: default weight of the heading column (radians of joint angle per radian of heading); 0 = off.
-#: Chosen on CMU subject 16 in the middle of the flat region 2..10 (README, "make paper")
-DEFAULT_HEADING_WEIGHT = 5.0
-#: columns of the route: forward and sideways on the ground, in skeleton heights
-ROUTE_DIMS = 2
-#: default weight of the route term (distance units per unit of route SRV distance); 0 = off.
-#: Chosen on subject 16 on the walks and checked on the runs, and the other way round: the
-#: middle of 0.2..0.3, where every linkage stays exact (bench/experiments/subject16_route.py)
-DEFAULT_ROUTE_WEIGHT = 0.25
 #: bytes read at a time when hashing a file
 HASH_CHUNK = 1 << 20
-
-
-@dataclass(frozen=True)
-class CurveOptions:
-    """What a curve is made of.
-
-    samples: M segments on [0, 1]; channels: 'joints' (non-root rotations) or 'rotations'
-    (the root's rotation too); root_weight: factor on the root's rotation columns (with
-    'rotations'), i.e. a weighted Euclidean metric on joint space in which turning the whole
-    body by one radian counts as much as ``root_weight`` radians of one joint;
-    heading_weight: factor on the extra heading column (:func:`heading`, any channels), 0 =
-    no heading column; route_weight: factor on the route term (:func:`route`, compared apart
-    from the other columns), 0 = no route columns; features: 'euler' (the joints' Euler
-    channels) or 'rotvec' (each joint's local rotation as a rotation vector, 3 columns a joint,
-    the same whatever the file's axes and Euler orders).
-    """
-
-    samples: int = DEFAULT_SAMPLES
-    channels: str = DEFAULT_CHANNELS
-    root_weight: float = 1.0
-    heading_weight: float = DEFAULT_HEADING_WEIGHT
-    route_weight: float = DEFAULT_ROUTE_WEIGHT
-    features: str = DEFAULT_FEATURES
-
-    def __post_init__(self):
-        if int(self.samples) < MIN_SAMPLES:
-            raise MocapError(f"--samples must be at least {MIN_SAMPLES}, not {self.samples}")
-        if self.channels not in CHANNELS:
-            raise MocapError(f"unknown channel selection {self.channels!r} (known: "
-                             f"{', '.join(CHANNELS)})")
-        w = float(self.root_weight)
-        if not (np.isfinite(w) and w > 0):
-            raise MocapError(f"--root-weight must be positive, not {self.root_weight}")
-        hw = float(self.heading_weight)
-        if not (np.isfinite(hw) and hw >= 0):
-            raise MocapError(f"--heading-weight must be 0 or positive, not {self.heading_weight}")
-        if self.features not in FEATURES:
-            raise MocapError(f"unknown joint features {self.features!r} (known: "
-                             f"{', '.join(FEATURES)})")
-        rw = float(self.route_weight)
-        if not (np.isfinite(rw) and rw >= 0):
-            raise MocapError(f"--route-weight must be 0 or positive, not {self.route_weight}")
-        object.__setattr__(self, "samples", int(self.samples))
-        object.__setattr__(self, "root_weight", w)
-        object.__setattr__(self, "heading_weight", hw + 0.0)
-        object.__setattr__(self, "route_weight", rw + 0.0)
-
-    def as_dict(self) -> dict:
-        return asdict(self)
 
 
 @dataclass(frozen=True, eq=False)
@@ -224,87 +131,6 @@ def _skeleton_file(path: str, asf: str | None) -> str | None:
     return asf or find_asf(path)
 
 
-# -- curves ------------------------------------------------------------------------------------
-
-def channel_columns(skeleton, channels: str) -> np.ndarray:
-    """Frame columns (int) of the angle channels a curve is made of."""
-    groups = ("joint_rotation",) if channels == "joints" else ("root_rotation", "joint_rotation")
-    return skeleton.columns(*groups)
-
-
-def heading(motion) -> np.ndarray:
-    """(F,) radians: the root's heading about the vertical (``kinematics.UP``) on each frame,
-    unwrapped in time.
-
-    From the root's world rotation R (forward kinematics, so independent of the Euler
-    convention): the angle of the rotation about the vertical nearest to R (module docstring).
-    """
-    from mocapgeo.body.kinematics import UP, local_rotations
-
-    m = local_rotations(motion, 0).as_matrix().reshape(-1, 3, 3)
-    u = UP
-    a, b = (u + 1) % 3, (u + 2) % 3          # the ground plane's axes, right-handed about up
-    h = np.arctan2(m[:, b, a] - m[:, a, b], m[:, a, a] + m[:, b, b])
-    return np.unwrap(h)
-
-
-def route(motion) -> np.ndarray:
-    """(F, ROUTE_DIMS) the root's path on the ground: (forward, sideways) from its first frame.
-
-    The root's world position (forward kinematics, so any channel convention) minus its first
-    frame's, projected on the ground plane, turned by minus the first frame's :func:`heading`
-    (the actor starts facing forward) and divided by the skeleton's height (dimensionless: a
-    tall and a short actor walking the same route alike).  A straight walk runs along the
-    first column; a 90-degree turn ends along the second.
-    """
-    from mocapgeo.body.kinematics import UP, local_translations, skeleton_height
-
-    height = skeleton_height(motion.skeleton)
-    if not (np.isfinite(height) and height > 0):
-        raise MocapError("the skeleton has no height to measure its route by",
-                         motion.source or None)
-    p = local_translations(motion, 0)          # the root has no parent: its world position
-    u = UP
-    a, b = (u + 1) % 3, (u + 2) % 3          # forward at heading 0, and the way it turns to
-    da, db = p[:, a] - p[0, a], p[:, b] - p[0, b]
-    h0 = heading(motion)[0]
-    c, s = np.cos(h0), np.sin(h0)
-    return np.column_stack([c * da + s * db, c * db - s * da]) / height
-
-
-def motion_curve(motion, options: CurveOptions) -> np.ndarray:
-    """(M+1, n) radians: the motion's selected angle channels, unwrapped, time-rescaled (with
-    ``features`` 'rotvec' the joints' rotation vectors replace their Euler channels); with
-    ``heading_weight`` > 0 the weighted :func:`heading` is the next column; with
-    ``route_weight`` > 0 the (unweighted) :func:`route` fills the last ``ROUTE_DIMS``."""
-    from mocapgeo.manifold.curves import resample
-
-    cols = channel_columns(motion.skeleton, options.channels)
-    if len(cols) == 0:
-        raise MocapError(f"no angle channels to compare (channels={options.channels!r})",
-                         motion.source or None)
-    if motion.n_frames < MIN_FRAMES:
-        raise MocapError(f"has {motion.n_frames} frame(s); a curve needs at least {MIN_FRAMES}",
-                         motion.source or None)
-    if options.features == "rotvec":
-        from mocapgeo.body.features import joint_rotation_vectors
-
-        angles = joint_rotation_vectors(motion)
-        if options.channels == "rotations":
-            root = motion.angles(motion.skeleton.columns("root_rotation"))
-            angles = np.column_stack([options.root_weight * root, angles])
-    else:
-        angles = motion.angles(cols)
-        if options.channels == "rotations" and options.root_weight != 1.0:
-            root = np.isin(cols, motion.skeleton.columns("root_rotation"))
-            angles[:, root] *= options.root_weight
-    if options.heading_weight > 0:
-        angles = np.column_stack([angles, options.heading_weight * heading(motion)])
-    if options.route_weight > 0:
-        angles = np.column_stack([angles, route(motion)])
-    return resample(angles, options.samples)
-
-
 def _display_names(paths: Sequence[str]) -> list[str]:
     """File stems; where two stems clash, the paths relative to their common folder."""
     stems = [os.path.splitext(os.path.basename(p))[0] for p in paths]
@@ -387,7 +213,7 @@ class CurveError(MocapError):
 class Routed:
     """Prepared curves whose last ``ROUTE_DIMS`` columns are a route, kept apart.
 
-    main: the per-metric data of the other columns (as :func:`prepare` gives without a route);
+    main: the per-metric data of the other columns (as :func:`metric_data` gives without a route);
     route: (N, M, ROUTE_DIMS) SRVs of the routes (not normalised); weight: route_weight.
     """
 
@@ -406,7 +232,7 @@ def route_distance(qa: np.ndarray, qb: np.ndarray) -> float:
     return float(np.sqrt(np.mean(d2)))
 
 
-def prepare(curves: np.ndarray, metric: str, route_weight: float = 0.0):
+def metric_data(curves: np.ndarray, metric: str, route_weight: float = 0.0):
     """Per-metric data of (N, M+1, n) curves, indexable by curve: what the pair functions read.
 
     l2: the curves themselves (N, M+1, n); open: unit SRVs (N, M, n); closed: unit SRVs
@@ -429,18 +255,18 @@ def prepare(curves: np.ndarray, metric: str, route_weight: float = 0.0):
         from mocapgeo.manifold.curves import srv
 
         routes = np.stack([srv(c) for c in curves[:, :, -ROUTE_DIMS:]])
-        return Routed(prepare(curves[:, :, :-ROUTE_DIMS], metric), routes, float(route_weight))
+        return Routed(metric_data(curves[:, :, :-ROUTE_DIMS], metric), routes, float(route_weight))
     if metric == "l2":
         return curves.copy()
-    from mocapgeo.manifold import closed
+    from mocapgeo.manifold import closed as closed_curves
     from mocapgeo.manifold import curves as mc
 
     out, bad = [], []
     for i, c in enumerate(curves):
         try:
-            q, _ = mc.normalize(mc.srv(c))
+            q, _ = mc.unit_and_length(mc.srv(c))
             if metric in ("closed", "shape"):
-                q, info = closed.project(q, info=True)
+                q, info = closed_curves.project(q, info=True)
                 if not info["residual"] <= CLOSURE_TOL:
                     raise ValueError(f"projection onto closed curves did not converge"
                                      f" (|G| = {info['residual']:.3g})")

@@ -1,6 +1,7 @@
 """Distances between motions: the matrix of all pairs, and the K nearest to a probe.
 
-Metrics (MATH.md s.3-6, the paper's Sec. 4.3), all on curves resampled to M segments on [0, 1]:
+Metrics (docs/geometry.md §3-§6, the paper's Sec. 4.3), all on curves resampled to M segments
+on [0, 1]:
 
     l2      linear baseline: L2 distance of the joint-angle curves (radians)
     open    arc length on the unit sphere of SRVs, C^o
@@ -9,7 +10,7 @@ Metrics (MATH.md s.3-6, the paper's Sec. 4.3), all on curves resampled to M segm
 
 With a route (``route_weight`` > 0, the default of every metric but l2) the distance is
 sqrt(d^2 + (route_weight * d_route)^2): the metric's distance of the angle curves and the
-elastic distance of the root's two paths on the ground (:func:`mocapgeo.library.dataset.route`),
+elastic distance of the root's two paths on the ground (:func:`mocapgeo.library.motion_curves.route`),
 the product of the two spaces.
 
     options(metric, samples, channels=None, root_weight=1, heading_weight=None,
@@ -36,20 +37,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mocapgeo.errors import MocapError
-from mocapgeo.library.dataset import (
+from mocapgeo.library.dataset import CurveSet, Routed, route_distance
+from mocapgeo.library.motion_curves import (
     DEFAULT_CHANNELS,
     DEFAULT_FEATURES,
     DEFAULT_HEADING_WEIGHT,
     DEFAULT_ROUTE_WEIGHT,
     DEFAULT_SAMPLES,
     CurveOptions,
-    CurveSet,
-    Routed,
-    route_distance,
 )
 
 METRICS = ("l2", "open", "closed", "shape")
-#: the metric used when none is asked for (see docs/sections/distance.md for the evidence)
+#: the metric used when none is asked for (evidence: README.md, "Choices, on subject 16")
 DEFAULT_METRIC = "shape"
 #: blocks handed to each worker at least, so that a slow block does not idle the others
 BLOCKS_PER_WORKER = 8
@@ -88,7 +87,7 @@ class DistanceOptions:
 #: no heading column (the absolute heading is where the actor faced) and no route.  The SRV
 #: metrics see rates of change: the joints' rotation vectors, the heading's turns and the route
 #: term, which stand in for the root's Euler channels and mean the same for every file
-#: convention (bench/experiments/subject16_heading.py, subject16_route.py)
+#: convention (studies/subject16_heading/, studies/subject16_route/)
 METRIC_DEFAULTS = {
     "l2": {"channels": DEFAULT_CHANNELS, "heading_weight": 0.0, "route_weight": 0.0,
            "features": "euler"},
@@ -148,7 +147,7 @@ def pair_block(prepared, pairs: np.ndarray, metric: str
                ) -> tuple[np.ndarray, list[tuple[int, str]]]:
     """Distances of a block of pairs: the pure unit of work of every scheduler.
 
-    prepared: per-metric data of N curves from :func:`mocapgeo.library.dataset.prepare` (a
+    prepared: per-metric data of N curves from :func:`mocapgeo.library.dataset.metric_data` (a
     :class:`mocapgeo.library.dataset.Routed` adds the weighted route distance in quadrature);
     pairs: (B, 2) int indices into ``prepared``, each pair in its canonical order;
     Returns (B,) distances (NaN where a pair failed) and [(row in block, message)] failures.
@@ -220,7 +219,7 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts: Distance
     scheduler: run the blocks on Dask instead ('local' or tcp://HOST:PORT, see
     :mod:`mocapgeo.library.dask_backend`; ``jobs`` is then the LocalCluster's worker count).
     """
-    from mocapgeo.library.dataset import prepare
+    from mocapgeo.library.dataset import metric_data
 
     canon = np.array([canonical(cs.keys, i, j) for i, j in pairs], dtype=np.intp).reshape(-1, 2)
     values = np.full(len(canon), np.nan)
@@ -237,7 +236,7 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts: Distance
     if not todo:
         return values
     if prepared is None:
-        prepared = prepare(cs.curves, opts.metric, cs.options.route_weight)
+        prepared = metric_data(cs.curves, opts.metric, cs.options.route_weight)
     todo = np.asarray(todo, dtype=np.intp)
     workers = max(1, min(int(jobs), len(todo)))
     if len(todo) * PAIR_SECONDS[opts.metric] < POOL_MIN_SECONDS:
@@ -426,13 +425,12 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
             if is_index(p):
                 ix = load_index(p)
                 if ix.options != curve_opts:
-                    raise MocapError(f"the index was built with --samples {ix.options.samples}"
-                                     f" --channels {ix.options.channels} --root-weight"
-                                     f" {ix.options.root_weight:g} --heading-weight"
-                                     f" {ix.options.heading_weight:g} --route-weight"
-                                     f" {ix.options.route_weight:g} --features"
-                                     f" {ix.options.features}; rebuild it or use those"
-                                     " options", p)
+                    o = ix.options
+                    raise MocapError(f"the index was built with other curve options (samples"
+                                     f" {o.samples}, channels {o.channels}, root_weight"
+                                     f" {o.root_weight:g}, heading_weight {o.heading_weight:g},"
+                                     f" route_weight {o.route_weight:g}, features"
+                                     f" {o.features}); rebuild it or use those options", p)
                 sets.append(ix)
         if files:
             sets.append(load_set(files, curve_opts, asf=asf, on_error=on_error))

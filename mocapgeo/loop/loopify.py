@@ -25,18 +25,17 @@ The result holds M frames: played in a loop, frame 0 follows frame M - 1.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from mocapgeo.errors import MocapError
-from mocapgeo.manifold import closed
-from mocapgeo.manifold.curves import normalize, srv, srv_inverse
-from mocapgeo.loop import rootmotion
-from mocapgeo.loop import seam
-from mocapgeo.loop.window import Window, WindowOptions, find_window, pose_features
 from mocapgeo.body.kinematics import GROUND, point_names, skeleton_height, world_positions
 from mocapgeo.body.model import Motion
+from mocapgeo.errors import MocapError
+from mocapgeo.loop import rootmotion, seam
+from mocapgeo.loop.window import Window, WindowOptions, find_window, pose_features
+from mocapgeo.manifold import closed as closed_curves
+from mocapgeo.manifold.curves import srv, srv_inverse, unit_and_length
 
 #: ways to choose the start point of the inverse
 ANCHORS = ("midrange", "start")
@@ -57,7 +56,7 @@ class LoopOptions:
     ramp_slope: float = 0.5
     min_ramp: int = 2
     max_ramp_fraction: float = 0.25
-    window: WindowOptions = WindowOptions()
+    window: WindowOptions = field(default_factory=WindowOptions)
 
 
 @dataclass(frozen=True)
@@ -162,8 +161,10 @@ def seam_ramp(q: np.ndarray, *, options: LoopOptions = LoopOptions()) -> tuple[n
 
 
 def resolve_window(motion: Motion, start: int | None, end: int | None, cycles: int | None,
-                   features=None, *, options: WindowOptions = WindowOptions()) -> Window:
-    """The window asked for: ``start``/``end`` frames if both given, else the best one found."""
+                   features=None, *, options: WindowOptions | None = None) -> Window:
+    """The window asked for: ``start``/``end`` frames if both given, else the best one found
+    (with ``options``, default :class:`WindowOptions`)."""
+    options = WindowOptions() if options is None else options
     f = motion.n_frames
     if start is None and end is None:
         return find_window(motion, cycles=cycles, features=features, options=options)
@@ -256,14 +257,14 @@ def loopify(motion: Motion, *, start: int | None = None, end: int | None = None,
                   options.length_per_radian * height)
     x = _curve(window, split, lay)
     try:
-        qu, length = normalize(srv(x, closed=False))
+        qu, length = unit_and_length(srv(x, closed=False))
     except ValueError:
         raise MocapError("the window does not move: nothing to loop",
                          motion.source or None) from None
     ramp = 0
     if smooth_seam:
         qu, ramp = seam_ramp(qu, options=options)
-    qc, info = closed.project(qu, info=True)
+    qc, info = closed_curves.project(qu, info=True)
     full = srv_inverse(qc * np.sqrt(length), x[0], closed=False)
     if anchor == "midrange":
         diff = x[:m] - full[:m]
@@ -339,7 +340,7 @@ def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool)
                 "world_gap_max": _num(w.gap.max()),
                 "world_step_ratio": _num(w.step_ratio)}
 
-    return LoopReport(**{
+    parts = {
         "source": motion.source,
         "frames": motion.n_frames,
         "fps": _num(motion.fps),
@@ -371,4 +372,5 @@ def build_report(motion: Motion, result: LoopResult, info: dict, in_place: bool)
                        "seam_step": [_num(w_before.step[i]), _num(w_after.step[i])],
                        "median_step": _num(w_after.median_step[i])}
                    for i, p in enumerate(points)},
-    })
+    }
+    return LoopReport(**parts)

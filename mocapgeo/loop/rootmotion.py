@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from mocapgeo.loop.window import _yaw_rotate, heading
 from mocapgeo.body.kinematics import GROUND, UP, local_rotations
 from mocapgeo.body.model import Motion, Skeleton
+from mocapgeo.loop.window import _yaw_rotate, facing
 
 #: heading changes per cycle below this (radians, 1 degree) are not treated as a turning loop:
 #: the root rotation channels are then closed as they are, without an Euler round trip
@@ -92,7 +92,7 @@ def split_root(window: Motion) -> RootSplit:
     m = window.n_frames - 1
     angles = window.angles(list(lay.rotation)) if lay.rotation else np.zeros((m + 1, 0))
     world = local_rotations(window, 0)
-    yaw = heading(world)
+    yaw = facing(world)
     measured = float(yaw[-1] - yaw[0])
     turn = measured if abs(measured) >= MIN_TURN else 0.0
     omega = turn / m

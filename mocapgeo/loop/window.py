@@ -24,9 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mocapgeo.errors import MocapError
 from mocapgeo.body.kinematics import GROUND, UP, skeleton_height, world_transforms
 from mocapgeo.body.model import Motion
+from mocapgeo.errors import MocapError
+
 
 @dataclass(frozen=True)
 class WindowOptions:
@@ -99,10 +100,10 @@ class Window:
         return self.end - self.start
 
 
-def heading(rotations) -> np.ndarray:
-    """(F,) unwrapped heading (radians about the up axis) of a stack of F rotations.
+def facing(rotations) -> np.ndarray:
+    """(F,) unwrapped facing direction (radians about the up axis) of a stack of F rotations.
 
-    The heading is the direction of the body axis (x or z of the rotation, whichever stays
+    The facing direction is the direction of the body axis (x or z of the rotation, whichever stays
     more horizontal) projected on the ground, measured as a rotation about y.
     """
     m = rotations.as_matrix()  # (F, 3, 3), columns are the rotated body axes
@@ -153,7 +154,7 @@ def pose_features(motion: Motion, height: float | None = None, *,
     rots, pos = world_transforms(motion)
     root = pos[:, 0].copy()
     rel = pos - np.stack([root[:, 0], np.zeros(len(root)), root[:, 2]], axis=1)[:, None, :]
-    rel = _yaw_rotate(rel, -heading(rots[0]))
+    rel = _yaw_rotate(rel, -facing(rots[0]))
     height = height or skeleton_height(motion.skeleton) or 1.0
     x = rel.reshape(len(rel), -1) / height
     ang = motion.angles()

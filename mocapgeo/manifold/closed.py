@@ -1,4 +1,5 @@
-"""The manifold C^c of unit-length closed curves in SRV form (MATH.md s.4, paper eq. 6, Alg. 1).
+"""The manifold C^c of unit-length closed curves in SRV form (paper eq. 6, Alg. 1;
+docs/geometry.md §4).
 
 A closed SRV q (M, n) has M segments around the circle; it is closed when the residual
 G(q) = h sum_k q_k |q_k| (the curve's end minus its start) is zero, and unit when |q| = 1.
@@ -67,7 +68,8 @@ def normal_basis(q: np.ndarray) -> np.ndarray:
 
 def project(q: np.ndarray, tol: float = TOL, max_iter: int = MAX_ITER,
             info: bool = False):
-    """Nearest-in-the-Newton-sense unit closed SRV to ``q`` (paper Algorithm 1, MATH.md s.4).
+    """Nearest-in-the-Newton-sense unit closed SRV to ``q`` (paper Algorithm 1, §4 of
+    docs/geometry.md).
 
     q: (M, n) or (B, M, n), any norm (it is normalized first).  Each Newton step moves along
     the normal basis, beta = -J^-1 G(q), then renormalizes; the step is halved until |G|

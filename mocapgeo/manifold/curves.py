@@ -1,4 +1,4 @@
-"""Motions as curves, resampling, and the exactly invertible SRV map (MATH.md s.1-2).
+"""Curves, resampling, and the exactly invertible SRV map (docs/geometry.md §1-§2).
 
 A *curve* is an (N, n) float64 array of points in R^n (n = number of channels used).
 
@@ -11,11 +11,8 @@ A *curve* is an (N, n) float64 array of points in R^n (n = number of channels us
 The SRV q (M, n) has q_k = v_k / sqrt|v_k|, v_k = (c_{k+1} - c_k) / h, h = 1 / M (q_k = 0 where
 v_k = 0); |q|^2 = h sum |q_k|^2 is the curve's length (in radians of joint space).  Its inverse
 c_{k+1} = c_k + h q_k |q_k| needs the start point c_0.  :class:`SRVCurve` bundles the unit SRV
-with the length and start point that undo the normalization.
-
-Motion -> curve uses the rotation channels (root and joints), in radians, unwrapped along time;
-the root translation joins only when a ``translation_scale`` (length units per radian) is
-given: its columns are divided by the scale.  Curve columns follow the frame columns' order.
+with the length and start point that undo the normalization.  A Motion becomes a curve in
+:mod:`mocapgeo.library.motion_curves`.
 """
 
 from __future__ import annotations
@@ -105,7 +102,7 @@ def srv_inverse(q: np.ndarray, start: np.ndarray, closed: bool = False) -> np.nd
     return c[:m] if closed else c
 
 
-def normalize(q: np.ndarray) -> tuple[np.ndarray, float]:
+def unit_and_length(q: np.ndarray) -> tuple[np.ndarray, float]:
     """(q / |q|, length): the unit SRV and the curve length |q|^2 that undoes it."""
     q = np.asarray(q, dtype=np.float64)
     length = float(np.sum(q * q) / q.shape[0])
@@ -116,7 +113,7 @@ def normalize(q: np.ndarray) -> tuple[np.ndarray, float]:
 
 def to_srv(curve: np.ndarray, closed: bool = False) -> SRVCurve:
     """:class:`SRVCurve` of a curve ((M+1, n) open, (M, n) closed)."""
-    qu, length = normalize(srv(curve, closed))
+    qu, length = unit_and_length(srv(curve, closed))
     return SRVCurve(qu, length, np.asarray(curve, dtype=np.float64)[0], closed)
 
 
@@ -165,79 +162,3 @@ def resample(curve: np.ndarray, m: int, closed: bool = False,
         raise ValueError(f"cannot resample to {m} segments")
     n_points = m if closed else m + 1
     return evaluate(curve, sample_times(n_points, closed), closed, kind)
-
-
-# -- motions ---------------------------------------------------------------------------------
-
-def curve_columns(skeleton, translation_scale: float | None = None) -> np.ndarray:
-    """Frame columns (ascending) that make the curve: rotations, plus root translation if scaled."""
-    groups = ["root_rotation", "joint_rotation"]
-    if translation_scale is not None:
-        groups.append("root_translation")
-    return skeleton.columns(*groups)
-
-
-def _column_scales(skeleton, cols: np.ndarray, translation_scale: float | None) -> np.ndarray:
-    """Per curve column: 1 for rotations, ``translation_scale`` for positions."""
-    if translation_scale is not None and not (np.isfinite(translation_scale)
-                                              and translation_scale > 0):
-        raise ValueError(f"translation_scale must be positive, got {translation_scale}")
-    kinds = [skeleton.channels[c].kind for c in cols]
-    return np.array([translation_scale if k == "position" else 1.0 for k in kinds])
-
-
-def _is_rotation(skeleton, cols: np.ndarray) -> np.ndarray:
-    return np.array([skeleton.channels[c].kind == "rotation" for c in cols], dtype=bool)
-
-
-def motion_to_curve(motion, translation_scale: float | None = None) -> np.ndarray:
-    """(F, n) curve of a Motion: radians (unwrapped) and, if scaled, root translation / scale.
-
-    The F frames are the points of an open curve with M = F - 1 segments, or of a closed curve
-    with M = F segments (the loop closes from the last frame to the first).
-    """
-    sk = motion.skeleton
-    cols = curve_columns(sk, translation_scale)
-    scales = _column_scales(sk, cols, translation_scale)
-    rot = _is_rotation(sk, cols)
-    out = np.empty((motion.n_frames, len(cols)))
-    out[:, rot] = motion.angles(cols[rot])
-    out[:, ~rot] = motion.frames[:, cols[~rot]] / scales[~rot]
-    return out
-
-
-def curve_to_motion(curve: np.ndarray, motion, n_frames: int | None = None,
-                    closed: bool = False, translation_scale: float | None = None,
-                    kind: str = "linear", frame_time: float | None = None):
-    """A Motion like ``motion`` whose curve columns hold ``curve`` resampled to ``n_frames``.
-
-    curve: (N, n) in the layout of :func:`motion_to_curve` (same ``translation_scale``);
-    open: its points span [0, 1] and map to frames 0..n_frames-1 (first and last kept);
-    closed: its N points go round the circle and frame j is at t = j / n_frames (frame
-    n_frames would repeat frame 0).  Columns outside the curve (e.g. root translation when not
-    scaled) are resampled linearly from ``motion`` on the same time grid.  n_frames defaults
-    to N; frame_time defaults to ``motion.frame_time``.  Angles are written unwrapped, in the
-    file's unit.
-    """
-    sk = motion.skeleton
-    c = np.asarray(curve, dtype=np.float64)
-    cols = curve_columns(sk, translation_scale)
-    if c.ndim != 2 or c.shape[1] != len(cols):
-        raise ValueError(f"curve must be (N, {len(cols)}), got {c.shape}")
-    n_frames = len(c) if n_frames is None else int(n_frames)
-    if n_frames < 1:
-        raise ValueError(f"n_frames must be positive, got {n_frames}")
-    t = sample_times(n_frames, closed) if n_frames > 1 else np.zeros(1)
-    values = evaluate(c, t, closed, kind)
-    src_t = sample_times(motion.n_frames, closed) if motion.n_frames > 1 else np.zeros(1)
-    frames = np.empty((n_frames, sk.n_channels))
-    for j in range(sk.n_channels):
-        frames[:, j] = np.interp(t, src_t, motion.frames[:, j])
-    scales = _column_scales(sk, cols, translation_scale)
-    is_rot = _is_rotation(sk, cols)
-    rot_values = values[:, is_rot]
-    if sk.angle_unit == "deg":
-        rot_values = np.rad2deg(rot_values)
-    frames[:, cols[is_rot]] = rot_values
-    frames[:, cols[~is_rot]] = values[:, ~is_rot] * scales[~is_rot]
-    return motion.with_frames(frames, frame_time=frame_time)

@@ -1,4 +1,4 @@
-"""Geodesics between unit SRVs by path-straightening (MATH.md s.5; SKJJ 2011 Sec. 4.3).
+"""Geodesics between unit SRVs by path-straightening (docs/geometry.md §5; SKJJ 2011 Sec. 4.3).
 
 A path is held at K+1 points alpha_j = alpha(j/K), an array (K+1, M, n).  Starting from the
 slerp between the end points (each point projected onto C^c), each iteration computes the
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mocapgeo.manifold import closed as cc
+from mocapgeo.manifold import closed as closed_curves
 from mocapgeo.manifold import sphere
 
 #: default number of path segments K (path points K + 1)
@@ -100,17 +100,17 @@ class _Space:
 
     def project(self, qs: np.ndarray) -> np.ndarray:
         if self.closed:
-            return cc.project(qs)
+            return closed_curves.project(qs)
         return sphere.normalize(qs)
 
     def tangents(self, qs: np.ndarray):
         if self.closed:
-            return cc.TangentSpaces(qs)
+            return closed_curves.TangentSpaces(qs)
         return _SphereTangents(qs)
 
 
 class _SphereTangents:
-    """Same interface as :class:`closed.TangentSpaces` for the sphere."""
+    """Same interface as :class:`mocapgeo.manifold.closed.TangentSpaces` for the sphere."""
 
     def __init__(self, qs: np.ndarray):
         self.qs = qs
@@ -120,7 +120,7 @@ class _SphereTangents:
 
 
 def _transport(u: np.ndarray, tangents, j: int) -> np.ndarray:
-    """u moved to the tangent space at point j, keeping its norm (MATH.md s.5 step 2)."""
+    """u moved to the tangent space at point j, keeping its norm (docs/geometry.md §5 step 2)."""
     nu = sphere.norm(u)
     if nu == 0:
         return u
@@ -156,8 +156,8 @@ def _check_end(q: np.ndarray, name: str, closed: bool) -> np.ndarray:
         raise ValueError(f"{name} must be (M, n), got {q.shape}")
     if abs(float(sphere.norm(q)) - 1.0) > END_TOL:
         raise ValueError(f"{name} is not a unit SRV (|q| = {float(sphere.norm(q))})")
-    if closed and np.linalg.norm(cc.residual(q)) > END_TOL:
-        raise ValueError(f"{name} is not closed (|G| = {np.linalg.norm(cc.residual(q)):.3g}); "
+    if closed and np.linalg.norm(closed_curves.residual(q)) > END_TOL:
+        raise ValueError(f"{name} is not closed (|G| = {np.linalg.norm(closed_curves.residual(q)):.3g}); "
                          "project it first")
     return q
 
@@ -167,7 +167,7 @@ def initial_path(q0: np.ndarray, q1: np.ndarray, k: int = DEFAULT_K,
     """Slerp from q0 to q1 at K+1 points, interior points projected onto C^c: (K+1, M, n)."""
     path = sphere.slerp(q0, q1, np.arange(k + 1) / k)
     if closed and k > 1:
-        path[1:-1] = cc.project(path[1:-1])
+        path[1:-1] = closed_curves.project(path[1:-1])
     path[0], path[-1] = q0, q1
     return path
 

@@ -1,4 +1,4 @@
-"""Weighted Karcher means of unit SRVs on C^o, C^c and motion space (MATH.md s.7).
+"""Weighted Karcher means of unit SRVs on C^o, C^c and motion space (docs/geometry.md §7).
 
 The mean minimizes the cost  f(mu) = sum_i w_i d^2(mu, q_i) / 2  (weights normalized to sum 1).
 Gradient steps mu <- exp_mu(eps v) with v = sum_i w_i log_mu(q_i) = -grad f:
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mocapgeo.manifold import closed as cc
+from mocapgeo.manifold import closed as closed_curves
 from mocapgeo.manifold import geodesic, sphere
 
 #: default stop threshold on the norm of the mean tangent v (radians)
@@ -83,7 +83,7 @@ def _logs(mu: np.ndarray, qs: np.ndarray, need: np.ndarray, closed: bool,
             dists[i] = float(sphere.distance(mu, q))
         else:
             g = geodesic.path_straighten(mu, q, closed=True, **geodesic_options)
-            v = cc.project_tangent(mu, g.velocity0())
+            v = closed_curves.project_tangent(mu, g.velocity0())
             nv = float(sphere.norm(v))
             logs[i] = v * (g.length / nv) if nv > 0 else v
             dists[i] = g.length
@@ -98,12 +98,12 @@ def _start(qs: np.ndarray, w: np.ndarray, closed: bool) -> np.ndarray:
     if float(sphere.norm(avg)) < 1e-8:
         avg = qs[int(np.argmax(w))]
     avg = sphere.normalize(avg)
-    return cc.project(avg) if closed else avg
+    return closed_curves.project(avg) if closed else avg
 
 
 def _step(mu: np.ndarray, v: np.ndarray, eps: float, closed: bool) -> np.ndarray:
     nxt = sphere.exp(mu, eps * v)
-    return cc.project(nxt) if closed else nxt
+    return closed_curves.project(nxt) if closed else nxt
 
 
 def karcher_mean(qs: np.ndarray, weights=None, closed: bool = False,

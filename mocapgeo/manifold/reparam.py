@@ -1,15 +1,15 @@
-"""Reparametrization of SRVs, elastic alignment and motion-space distances (MATH.md s.6).
+"""Reparametrization of SRVs, elastic alignment and motion-space distances (docs/geometry.md §6).
 
 The group action (q, phi) -> (q o phi) sqrt(phi') is applied on the curve level: the curve of
 q is evaluated at phi(t_k) and the SRV is taken again.  The curve between its vertices is
-not the polyline that the piecewise-constant q defines (MATH.md s.2) but the C2 cubic
+not the polyline that the piecewise-constant q defines (docs/geometry.md §2) but the C2 cubic
 spline through the same vertices (not-a-knot when open; when closed, periodic after removing
-the curve's increment per period; ``_spline``).  Reason: two polylines inscribed in one smooth curve at different points have chord SRVs
-that differ by O(h) however well they are aligned, so the polyline action left
-d(c, c o gamma) at 0.3-0.7 / M even for the true warp; the spline's points are O(h^4) off
-the curve, its chords' SRVs O(h^3), and the recovered distance falls like M^-3.5 (3.6e-6
-mean, 6.6e-6 max at M = 100, was 3.3e-3 and 6e-3).  The spline passes through the vertices,
-so a segment from one integer knot to the next is that cell's chord: the identity warp and
+the curve's increment per period; ``_spline``).  Reason: two polylines inscribed in one
+smooth curve at different points have chord SRVs that differ by O(h) however well they are
+aligned, so the polyline action leaves d(c, c o gamma) at 0.3-0.7 / M even for the true warp;
+the spline's points are O(h^4) off the curve, its chords' SRVs O(h^3), and the recovered
+distance falls like M^-3.5 (docs/results/reparam.md).  The spline passes through the
+vertices, so a segment from one integer knot to the next is that cell's chord: the identity warp and
 integer start-point shifts return q bit for bit.  Warps are samples phi (K+1,) of an
 increasing map [0, 1] -> [0, 1] at t_k = k/K; a closed curve's circle map is
 t -> shift + phi(t) (mod 1), shift in periods.
@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft
 
-from mocapgeo.manifold import closed as closed_mod
+from mocapgeo.manifold import closed as closed_curves
 from mocapgeo.manifold import sphere
 
 #: largest step (cells) of a DP move; moves are (di, dj) with 1 <= di, dj <= D, coprime
@@ -46,7 +46,7 @@ MAX_STEP = 6
 #: refinement) ...
 START_CANDIDATES = 5
 #: ... those whose DP warp's cosine is within this of the best get the blurred refinement
-#: (a DP cosine this far behind never won on the subject-16 pairs) ...
+#: (docs/results/reparam.md) ...
 START_MARGIN = 0.03
 #: ... and the best this many of those the full refinement on the curves themselves
 REFINED_STARTS = 3
@@ -68,8 +68,7 @@ REFINE_MAX_MOVE = 0.5
 REFINE_SWEEPS = 3
 #: open pairs (``_open_pair``): the first direction's blurred-stage tolerance and sweeps are
 #: looser than a closed curve's, the second direction (from the first one's inverse warp, with
-#: INVERSE_SWEEPS) makes up for it: on 68 subject-16 pairs 4e-4 rad lower on average than both
-#: directions aligned in full with BLUR_TOL and REFINE_SWEEPS, at x0.56 of the time
+#: INVERSE_SWEEPS) makes up for it (docs/results/reparam.md)
 OPEN_BLUR_TOL = 1e-3
 OPEN_SWEEPS = 2
 INVERSE_SWEEPS = 1
@@ -384,7 +383,7 @@ def prepare(q: np.ndarray, closed: bool = False) -> Prepared:
     q = np.asarray(q, dtype=np.float64)
     if q.ndim != 2 or q.shape[0] < 2:
         raise ValueError(f"an SRV is (M, n) with M >= 2, got shape {q.shape}")
-    q = closed_mod.project(q) if closed else sphere.normalize(q)
+    q = closed_curves.project(q) if closed else sphere.normalize(q)
     q = np.ascontiguousarray(q)
     q.setflags(write=False)
     spectrum = scipy.fft.rfft(q, axis=0) if closed else None
@@ -425,7 +424,7 @@ def _finish(b: np.ndarray, pg: Prepared, cos: float, u: np.ndarray) -> Alignment
     m = g.shape[0]
     q = _act_knots(g, u, closed, pg.splines()[0])
     if closed:
-        q = closed_mod.project(q)
+        q = closed_curves.project(q)
         cos = float(sphere.angle_cos(b, q))
         unaligned = float(sphere.angle_cos(b, g))
         if cos < unaligned:

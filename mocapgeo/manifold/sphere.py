@@ -1,4 +1,5 @@
-"""The unit sphere of L2 = the space C^o of unit-length open curves in SRV form (MATH.md s.3).
+"""The unit sphere of L2 = the space C^o of unit-length open curves in SRV form
+(docs/geometry.md §3).
 
 All functions take SRVs of shape (M, n), or stacks (..., M, n) where stated, with h = 1/M.
 Angles/distances are in radians of the sphere (arc length).
@@ -85,7 +86,7 @@ def exp(b: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def slerp(b: np.ndarray, g: np.ndarray, s) -> np.ndarray:
-    """Great-circle geodesic from unit ``b`` (s = 0) to unit ``g`` (s = 1), MATH.md s.3.
+    """Great-circle geodesic from unit ``b`` (s = 0) to unit ``g`` (s = 1), docs/geometry.md §3.
 
     b, g: (M, n).  s: scalar -> (M, n); array of shape (S,) -> (S, M, n).  s may lie outside
     [0, 1] (extrapolation).  End points are returned exactly for s = 0 and s = 1.

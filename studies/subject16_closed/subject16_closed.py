@@ -1,6 +1,6 @@
 """Experiment: why the unaligned `closed` metric is at chance on subject 16 (issue 6), with evidence.
 
-    python bench/experiments/subject16_closed.py [-M 100] [-j N] [--cache DIR] [--shape]
+    python studies/subject16_closed/subject16_closed.py [-M 100] [-j N] [--cache DIR] [--shape]
         [--out FILE]
 
 The paper (Sec. 4.3) compares whole takes on the closed curves C^c after projection, without
@@ -37,7 +37,7 @@ single_blas_thread()              # one BLAS thread, as the command line runs (b
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # bench/, for _paths
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))   # for _paths
 from _paths import LABELS, ROOT, SUBJECT16, append_lines
 
 #: time shifts (fractions of the take) at which a take is compared with itself
@@ -50,10 +50,10 @@ def translation_set(paths, samples: int, scale: str):
     """CurveSet of every AMC channel: root and joint rotations (radians), then the root's
     translation minus its first frame, in file units (``scale='file'``) or in skeleton heights
     times TRANSLATION_WEIGHT; returns (CurveSet, column groups {name: slice})."""
-    from mocapgeo.io import load, load_skeleton
-    from mocapgeo.manifold.curves import resample
-    from mocapgeo.library import dataset
     from mocapgeo.body.kinematics import skeleton_height
+    from mocapgeo.io import load, load_skeleton
+    from mocapgeo.library import dataset, motion_curves
+    from mocapgeo.manifold.curves import resample
 
     sk = load_skeleton(str(SUBJECT16 / "16.asf"))
     height = skeleton_height(sk)
@@ -69,7 +69,7 @@ def translation_set(paths, samples: int, scale: str):
     curves = np.stack(curves)
     keys = tuple(hashlib.sha256(c.tobytes()).hexdigest() for c in curves)
     names = tuple(Path(p).stem for p in paths)
-    opts = dataset.CurveOptions(samples, "rotations", heading_weight=0.0, route_weight=0.0)
+    opts = motion_curves.CurveOptions(samples, "rotations", heading_weight=0.0, route_weight=0.0)
     n_rot = len(rot_cols)
     groups = {"rotations": slice(0, n_rot), "translation": slice(n_rot, n_rot + len(tr_cols))}
     return dataset.CurveSet(names, tuple(paths), keys, keys, curves, opts), groups
@@ -77,11 +77,11 @@ def translation_set(paths, samples: int, scale: str):
 
 def projected(curves):
     """(N, M, n) unit SRVs projected onto C^c, and (N, M, n) the unit SRVs before."""
-    from mocapgeo.manifold import closed
+    from mocapgeo.manifold import closed as closed_curves
     from mocapgeo.manifold import curves as mc
 
-    before = np.stack([mc.normalize(mc.srv(c))[0] for c in curves])
-    return np.stack([closed.project(q) for q in before]), before
+    before = np.stack([mc.unit_and_length(mc.srv(c))[0] for c in curves])
+    return np.stack([closed_curves.project(q) for q in before]), before
 
 
 def inner(a, b) -> float:
@@ -131,9 +131,9 @@ def main(argv=None) -> int:
     p.add_argument("--out", default=None, help="append the markdown to this file")
     args = p.parse_args(argv)
     from mocapgeo.io import read_text
-    from mocapgeo.library import dataset
-    from mocapgeo.library import distance as dist
     from mocapgeo.io.labels import match_labels, read_labels
+    from mocapgeo.library import dataset, motion_curves
+    from mocapgeo.library import distance as dist
 
     paths = sorted(str(x) for x in SUBJECT16.glob("*.amc"))
     names = [Path(x).stem for x in paths]
@@ -144,7 +144,7 @@ def main(argv=None) -> int:
                       ("joints", {"heading_weight": 0.0, "route_weight": 0.0})):
         opts = dist.options("closed", args.samples, **kw)
         cs = dataset.load_set(paths, opts.curve)
-        main_cols = cs.curves.shape[2] - (dataset.ROUTE_DIMS if opts.curve.route_weight else 0)
+        main_cols = cs.curves.shape[2] - (motion_curves.ROUTE_DIMS if opts.curve.route_weight else 0)
         variants.append((label, cs, opts, {"angles": slice(0, main_cols)}))
     for scale, label in (("file", "all AMC channels, translation in file units"),
                          ("height", f"all AMC channels, translation x{TRANSLATION_WEIGHT:g}/height")):
@@ -159,7 +159,7 @@ def main(argv=None) -> int:
     for label, cs, opts, groups in variants:
         curves = cs.curves
         if opts.curve.route_weight:
-            curves = curves[:, :, :-dataset.ROUTE_DIMS]
+            curves = curves[:, :, :-motion_curves.ROUTE_DIMS]
         q, before = projected(curves)
         w, b, shifted = cosine_stats(q, coarse)
         gone = removed(q, before, groups)

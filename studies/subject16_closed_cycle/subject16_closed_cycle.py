@@ -10,11 +10,12 @@ projected onto C^c; distance: the angle on C^c (the path-straightening length di
 well under the spread between takes).  Prints ARI per linkage and leave-one-out 1-NN for the
 3 coarse and the 9 fine labels of subject 16.
 
-    python bench/experiments/subject16_closed_cycle.py
+    python studies/subject16_closed_cycle/subject16_closed_cycle.py
 """
 
 from __future__ import annotations
 
+import argparse
 import glob
 import os
 import sys
@@ -26,22 +27,22 @@ single_blas_thread()
 import numpy as np
 
 from mocapgeo import io
-from mocapgeo.errors import MocapError
-from mocapgeo.manifold import closed as cc
-from mocapgeo.manifold import curves, sphere
-from mocapgeo.library import cluster as cl
-from mocapgeo.library import dataset
-from mocapgeo.loop import window
-from mocapgeo.library import evaluate as ev
-from mocapgeo.io.labels import read_labels
 from mocapgeo.body.features import joint_rotation_vectors
 from mocapgeo.body.kinematics import point_names, world_positions
+from mocapgeo.errors import MocapError
+from mocapgeo.io.labels import read_labels
+from mocapgeo.library import cluster as cl
+from mocapgeo.library import evaluate as ev
+from mocapgeo.library import motion_curves
+from mocapgeo.loop import window
+from mocapgeo.manifold import closed as closed_curves
+from mocapgeo.manifold import curves, sphere
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))   # bench/
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "bench"))
 from _paths import LABELS, SUBJECT16
 
 SAMPLES = 100
-HEADING_WEIGHT = dataset.DEFAULT_HEADING_WEIGHT
+HEADING_WEIGHT = motion_curves.DEFAULT_HEADING_WEIGHT
 #: the point whose farthest reach forward starts every cycle
 EVENT_POINT = "ltibia"
 LINKAGES = ("average", "complete", "single", "ward")
@@ -57,16 +58,18 @@ def cycle_srv(path: str) -> np.ndarray:
         i, j = 0, m.n_frames - 1
     p = world_positions(m)
     d = p[:, point_names(m.skeleton).index(EVENT_POINT)] - p[:, 0]
-    h = dataset.heading(m)
+    h = motion_curves.heading(m)
     forward = np.cos(h) * d[:, 2] + np.sin(h) * d[:, 0]       # y up: heading 0 faces +z
     start = i + int(np.argmax(forward[i:j]))
     feats = np.column_stack([joint_rotation_vectors(m), HEADING_WEIGHT * h])[i:j]
     c = curves.resample(np.roll(feats, i - start, axis=0), SAMPLES, closed=True)
-    q, _ = curves.normalize(curves.srv(c, closed=True))
-    return cc.project(q)
+    q, _ = curves.unit_and_length(curves.srv(c, closed=True))
+    return closed_curves.project(q)
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__,
+                            formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     files = sorted(glob.glob(os.path.join(SUBJECT16, "*.amc")))
     names = [os.path.basename(f)[:-4] for f in files]
     qs = [cycle_srv(f) for f in files]

@@ -1,11 +1,11 @@
 """Experiment: the route term's weight on subject 16 (issue 6's fine labels), cross-validated.
 
-    python bench/experiments/subject16_route.py [--metric shape] [-H 0 5] [-w 0 0.1 ...]
+    python studies/subject16_route/subject16_route.py [--metric shape] [-H 0 5] [-w 0 0.1 ...]
         [-j N] [--cache DIR] [--verify] [--out FILE]
 
 The fine labels (straight / veer / 90-degree turn / stop) differ by the root's path on the
 ground.  The distances compare it beside the angle curves: d = sqrt(d_curves^2 + (w d_route)^2)
-(``mocapgeo distance --route-weight w``, :func:`mocapgeo.library.dataset.route`).  For each heading
+(``mocapgeo distance --route-weight w``, :func:`mocapgeo.library.motion_curves.route`).  For each heading
 weight H the curves' matrix (route off) is computed once through ``distance_matrix`` (pairs kept
 in --cache, shared with ``bench/subject16.py``), the route matrix once, and every w combines the
 two exactly as ``pair_block`` does (``--verify`` recomputes the default w through the library and
@@ -31,7 +31,7 @@ single_blas_thread()              # one BLAS thread, as the command line runs (b
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # bench/, for _paths
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))   # for _paths
 from _paths import LABELS, ROOT, SUBJECT16, append_lines
 
 #: route weights tried by default (0 = no route)
@@ -44,7 +44,7 @@ def route_matrix(cs) -> np.ndarray:
     """(N, N) route distances of a CurveSet whose curves end with the route columns."""
     from mocapgeo.library import dataset
 
-    routes = dataset.prepare(cs.curves, "l2", route_weight=1.0).route
+    routes = dataset.metric_data(cs.curves, "l2", route_weight=1.0).route
     n = len(routes)
     out = np.zeros((n, n))
     for i in range(n):
@@ -83,13 +83,13 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     from mocapgeo.cli.cluster import DEFAULT_METHOD
     from mocapgeo.io import read_text
-    from mocapgeo.library import dataset
+    from mocapgeo.io.labels import match_labels, read_labels
+    from mocapgeo.library import dataset, motion_curves
     from mocapgeo.library import distance as dist
     from mocapgeo.library.cluster import METHODS, cluster_matrix
-    from mocapgeo.io.labels import match_labels, read_labels
 
     paths = sorted(str(x) for x in SUBJECT16.glob("*.amc"))
-    cs = dataset.load_set(paths, dataset.CurveOptions(route_weight=1.0))
+    cs = dataset.load_set(paths, motion_curves.CurveOptions(route_weight=1.0))
     routes = route_matrix(cs)
     header = ("| metric | heading | route w | ARI avg / compl / single / ward | purity | 1-NN | "
               "fine 1-NN | walks | runs |")
@@ -124,8 +124,8 @@ def main(argv=None) -> int:
         summary.append(f"heading {h:g}: chosen on the walks w = {w_walk:g} -> runs' fine 1-NN "
                        f"{runs_at:.3f}; chosen on the runs w = {w_run:g} -> walks' fine 1-NN "
                        f"{walks_at:.3f}")
-        if args.verify and h == dataset.DEFAULT_HEADING_WEIGHT:
-            w = dataset.DEFAULT_ROUTE_WEIGHT
+        if args.verify and h == motion_curves.DEFAULT_HEADING_WEIGHT:
+            w = motion_curves.DEFAULT_ROUTE_WEIGHT
             full = dist.distance_matrix(paths, dist.options(args.metric, heading_weight=h,
                                                             route_weight=w),
                                         jobs=args.jobs, cache=args.cache)

@@ -100,10 +100,16 @@ def fit(qa: np.ndarray, qb: np.ndarray, phi0: np.ndarray, shift0: float,
 def main(argv: list[str]) -> int:
     """Geo/linear (mean over s) and geo/worse input (max over s) per pair, K = 0 (the smoothed
     DP warp) and each K in argv (default 2)."""
+    import argparse
     import sys
     from pathlib import Path
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("harmonics", nargs="*", type=int, default=[2],
+                        help="harmonics K of the band-limited warp (default 2)")
+    argv = [str(k) for k in parser.parse_args(argv).harmonics]
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
     import blend as bench  # bench/blend.py
 
     from mocapgeo import io

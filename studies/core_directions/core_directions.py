@@ -7,11 +7,12 @@ direction whose blurred cosine is better (chosen identically in d(a, b) and d(b,
 both when their cosines are within a margin.  Printed per margin: how often both are refined,
 and the rise of the distance against refining both (mean, max, pairs up by > 1e-3).
 
-    .venv/bin/python bench/experiments/core_directions.py
+    .venv/bin/python studies/core_directions/core_directions.py
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 
@@ -21,7 +22,7 @@ single_blas_thread()
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "bench"))
 import core  # bench/core.py: the subject-16 curves (n = 62) its distance timings use
 
 #: curve samples, pairs, seed of the pair choice
@@ -31,6 +32,8 @@ MARGINS = (0.0, 0.005, 0.01, 0.02, 0.04)
 
 
 def main() -> int:
+    argparse.ArgumentParser(description=__doc__,
+                            formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     from mocapgeo.manifold import reparam as R
 
     names = sorted(f[:-4] for f in os.listdir(core.SUBJECT16) if f.endswith(".amc"))

@@ -5,12 +5,13 @@ count); all variants run alternately on the same pairs (CPU time, best of 2), an
 compared with the first one: mean / max / min change of the symmetric distance and how many
 pairs rose by more than 1e-3.  Used for the speed/quality choices in docs/geometry.md.
 
-    .venv/bin/python bench/experiments/core_variants.py \\
+    .venv/bin/python studies/core_variants/core_variants.py \\
         '[["default", {}], ["sweeps1", {"REFINE_SWEEPS": 1}]]'
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import sys
@@ -22,7 +23,7 @@ single_blas_thread()
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "bench"))
 import core  # bench/core.py: the subject-16 curves (n = 62) its distance timings use
 
 #: curve samples, pairs, seed of the pair choice
@@ -32,7 +33,10 @@ M, PAIRS, SEED = 100, 30, 11
 def main() -> int:
     from mocapgeo.manifold import reparam as R
 
-    variants = json.loads(sys.argv[1])
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("variants", help='JSON list of [name, {CONSTANT: value, ...}] pairs')
+    variants = json.loads(parser.parse_args().variants)
     names = sorted(f[:-4] for f in os.listdir(core.SUBJECT16) if f.endswith(".amc"))
     rng = np.random.default_rng(SEED)
     pairs = [tuple(rng.choice(len(names), 2, replace=False)) for _ in range(PAIRS)]

@@ -17,11 +17,12 @@ input (0.87x at 0.08).  So ``BlendOptions.warp_smoothing`` = 0.08; what no warp 
 removes is the geodesic's own sharpening of the knee within the movement band and the plain
 linear blend's cancellation (see the README's "Where the jerk came from").
 
-    .venv/bin/python bench/experiments/blend_clock.py
+    .venv/bin/python studies/blend_clock/blend_clock.py
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -31,7 +32,7 @@ single_blas_thread()
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 import blend as bench  # bench/blend.py: the pairs and the file lookup
 
 #: warp smoothing widths tried (periods of the gait cycle)
@@ -59,9 +60,9 @@ def _measures(ca, cb, **kw) -> list[dict]:
 
 def _clock_factors(ca, cb, options) -> tuple[float, float, list[float]]:
     """(min phi', max phi', [DJ and smooth jerk of A and B at the s = 0.5 clock / own pace])."""
-    from mocapgeo.manifold import curves
     from mocapgeo.blending import blend as bl
     from mocapgeo.blending import quality as bq
+    from mocapgeo.manifold import curves
 
     g = bl.geometry(ca, cb, "shape", ca.n_frames, [0.5], options=options)
     ft, sk = ca.motion.frame_time, ca.motion.skeleton
@@ -80,6 +81,8 @@ def _clock_factors(ca, cb, options) -> tuple[float, float, list[float]]:
 
 
 def main() -> int:
+    argparse.ArgumentParser(description=__doc__,
+                            formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     from mocapgeo.blending import blend as bl
 
     clips = _clips()

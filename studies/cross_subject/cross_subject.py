@@ -1,9 +1,9 @@
 """Experiment (issue 6): do walks and runs of subjects never seen cluster?  A proxy from subject 16.
 
-    python bench/experiments/cross_subject.py [--subjects 3] [--takes 12] [-M 100]
+    python studies/cross_subject/cross_subject.py [--subjects 3] [--takes 12] [-M 100]
         [--metrics l2,open,closed,shape] [--features euler,rotvec] [--plain]
         [--rest-turn DEG] [--crop F] [--warp A] [-j 1] [--work DIR] [--out FILE]
-    python bench/experiments/cross_subject.py --subject16 [--metrics ...]
+    python studies/cross_subject/cross_subject.py --subject16 [--metrics ...]
 
 We hold no other subject's data, so each "other subject" is made from subject 16: what differs
 between CMU subjects' files is changed, the world motion is kept (:func:`synthetic_variant`,
@@ -17,7 +17,7 @@ between CMU subjects' files is changed, the world motion is kept (:func:`synthet
   turn), since their channels could not express a rotation about another axis;
 * motion: each 3-dof joint's new Euler angles come from L' = A_parent L A_j^-1 (A: the rest
   turns; L = C E C^-1 the old local rotation) as C'^-1 L' C' decomposed in the bone's own
-  order (:func:`mocapgeo.body.features.euler_angles`, nearest to the old angles); the
+  order (:func:`mocapgeo.body.features.joint_channels`, nearest to the old angles); the
   whole take is turned about the vertical by a random angle and moved on the floor; unless
   ``--plain``, the clip is cut at both ends (up to ``CROP``), played with a smooth tempo change
   (``WARP``), and every second subject is resampled to 60 fps;
@@ -59,7 +59,7 @@ single_blas_thread()              # one BLAS thread, as the command line runs (b
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # bench/, for _paths
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))   # for _paths
 from _paths import LABELS as LABEL_DIR
 from _paths import ROOT, SUBJECT16, append_lines
 
@@ -180,7 +180,7 @@ def reexpress(motion, skeleton, rest: dict, turn, shift: np.ndarray, step: int =
     Rotation about the vertical) and moved by ``shift`` (3,), keeping every ``step``-th
     frame: L'_j = A_parent L_j A_j^-1 = C'_j E'_j C'_j^-1 for 3-dof joints
     (E' nearest to the old angles), the channels of the others kept (there A_j = A_parent)."""
-    from mocapgeo.body.features import euler_angles
+    from mocapgeo.body.features import joint_channels
     from mocapgeo.body.kinematics import local_rotations
 
     sk = motion.skeleton
@@ -194,11 +194,11 @@ def reexpress(motion, skeleton, rest: dict, turn, shift: np.ndarray, step: int =
             t = np.broadcast_to(old.offset, (motion.n_frames, 3)).copy()
             t[:, axes] = motion.frames[:, pos]
             frames[:, pos] = (turn.apply(scale * t) + shift)[:, axes]
-            a = euler_angles(turn * local_rotations(motion, 0), old.euler, new.axis)
+            a = joint_channels(turn * local_rotations(motion, 0), old.euler, new.axis)
         elif len(rot) == 3:
             local = (rest[sk.joints[old.parent].name] * local_rotations(motion, i)
                      * rest[old.name].inv())
-            a = euler_angles(local, old.euler, new.axis, reference=motion.angles(rot))
+            a = joint_channels(local, old.euler, new.axis, reference=motion.angles(rot))
         else:
             continue
         frames[:, rot] = np.rad2deg(a) if deg else a
@@ -243,11 +243,11 @@ def make_subject(name: str, seed: int, takes: list[str], folder: Path, half_rate
     """Write ``name``.asf and ``name``_NN.amc (copies of subject 16's ``takes``) into folder."""
     from scipy.spatial.transform import Rotation
 
+    from mocapgeo.body.kinematics import skeleton_height
     from mocapgeo.io import load, load_skeleton
     from mocapgeo.io.amc import write_amc
     from mocapgeo.io.asf import write_asf
     from mocapgeo.io.atomic import write_text
-    from mocapgeo.body.kinematics import skeleton_height
 
     rng = np.random.default_rng(seed)
     base = load_skeleton(str(SUBJECT16 / "16.asf"))
@@ -334,11 +334,11 @@ def cli_cluster(matrix_csv: Path, labels_tsv: Path, work: Path) -> dict:
 
 
 def rotvec_curve(motion, options):
-    """(M+1, n) the curve ``ops.dataset.motion_curve`` makes, its joint Euler channels replaced
+    """(M+1, n) the curve ``ops.motion_curves.motion_curve`` makes, its joint Euler channels replaced
     by the joints' rotation vectors (the heading, route ... columns it appends are kept)."""
-    from mocapgeo.manifold.curves import resample
-    from mocapgeo.library.dataset import channel_columns, motion_curve
     from mocapgeo.body.features import joint_rotation_vectors
+    from mocapgeo.library.motion_curves import channel_columns, motion_curve
+    from mocapgeo.manifold.curves import resample
 
     if options.channels != "joints":
         raise ValueError("rotation-vector curves replace the joint channels only")
@@ -376,9 +376,9 @@ def subject16_table(metrics: list[str], samples: int, jobs: int, cache: str | No
     vectors (:func:`rotvec_matrix`).  Does the convention-free feature keep subject 16's
     results?"""
     from mocapgeo.io import read_text
+    from mocapgeo.io.labels import match_labels, read_labels
     from mocapgeo.library import distance as dist
     from mocapgeo.library.cluster import METHODS, cluster_matrix
-    from mocapgeo.io.labels import match_labels, read_labels
 
     paths = sorted(str(x) for x in SUBJECT16.glob("16_*.amc"))
     rows = []

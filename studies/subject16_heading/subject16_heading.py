@@ -1,6 +1,6 @@
 """Experiment: how much weight should the root's heading channel get (subject 16, issue 6)?
 
-    python bench/experiments/subject16_heading.py [-w W ...] [--metrics shape,...]
+    python studies/subject16_heading/subject16_heading.py [-w W ...] [--metrics shape,...]
         [--channels rotations,joints] [-j N] [--cache DIR] [--out FILE]
 
 The fine labels of subject 16 (straight / veer / 90-degree turn / stop) differ by the path the
@@ -24,7 +24,7 @@ from mocapgeo.threads import single_blas_thread
 
 single_blas_thread()              # one BLAS thread, as the command line runs (before numpy)
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # bench/, for _paths
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))   # for _paths
 from _paths import LABELS, ROOT, SUBJECT16, append_lines
 
 #: heading weights tried by default (0 = no heading column)
@@ -41,9 +41,9 @@ def main(argv=None) -> int:
     p.add_argument("--out", default=None, help="append the markdown rows to this file")
     args = p.parse_args(argv)
     from mocapgeo.io import read_text
+    from mocapgeo.io.labels import match_labels, read_labels
     from mocapgeo.library import distance as dist
     from mocapgeo.library.cluster import METHODS, cluster_matrix
-    from mocapgeo.io.labels import match_labels, read_labels
 
     paths = sorted(str(x) for x in SUBJECT16.glob("*.amc"))
     header = ("| metric | channels | heading weight | linkage | ARI | purity | 1-NN | fine 1-NN |"
