@@ -167,7 +167,7 @@ def make_clip(motion: Motion, start: int = 0, stop: int | None = None, *, closed
         np.zeros((len(frames), 0))
     parts = [angles]
     track = None
-    scale = body_height(motion.skeleton) * options.height_per_radian
+    scale = body_height(motion.skeleton) * options.height_per_radian if rooted else 1.0
     if rooted:
         if closed and stop < motion.n_frames:
             track = rootblend.root_track(motion, np.arange(start, stop + 1), closed=True)
