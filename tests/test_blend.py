@@ -731,3 +731,17 @@ def test_two_run_cycles_match_a_double_period_walk():
     b = _load("16_37.amc", SUBJECT16)
     _, _, cut = bl.cut_clips(a, b, "shape")
     assert (cut["a"]["cycles"], cut["b"]["cycles"]) == (1, 2)
+
+
+@settings(deadline=None, max_examples=40)
+@given(st.integers(1, 9), st.sampled_from([4, 8, 16]), st.integers(0, 4))
+def test_path_segments_follow_the_options(num, base, extra):
+    """Every asked s falls on a path point when the options' grid allows it, else the
+    options' default number of segments is used."""
+    options = bl.BlendOptions(path_segments=base, max_path_segments=base + extra * base // 2)
+    s_values = [num / 10]
+    k = bl.path_segments(s_values, options)
+    grid = range(base, options.max_path_segments + 1, base // 2)
+    fits = [g for g in grid if abs(num / 10 * g - round(num / 10 * g)) < 1e-9]
+    assert k == (fits[0] if fits else base)
+    assert bl.path_segments(s_values) == bl.path_segments(s_values, bl.BlendOptions())

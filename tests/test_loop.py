@@ -18,7 +18,7 @@ from mocapgeo.io import load
 from mocapgeo.manifold.closed import residual
 from mocapgeo.loop import rootmotion
 from mocapgeo.loop import seam
-from mocapgeo.loop.loopify import in_place_motions, loopify, seam_ramp
+from mocapgeo.loop.loopify import LoopOptions, in_place_motions, loopify, seam_ramp
 from mocapgeo.loop.window import Window, cycle_period, find_window, lag_differences, pose_features
 from mocapgeo.body.kinematics import local_rotations, world_positions
 from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
@@ -153,6 +153,21 @@ def test_seam_ramp_removes_the_jump_locally(m, n, seed):
     assert np.all((moved < half) | (moved >= m - half))
     # the correction is odd about the seam: it sums to zero
     np.testing.assert_allclose((out - q).sum(axis=0), 0.0, atol=1e-12)
+
+
+@settings(deadline=None, max_examples=40)
+@given(st.integers(8, 80), st.integers(1, 12), st.floats(0.1, 2.0), st.integers(0, 10_000))
+def test_seam_ramp_follows_its_options(m, min_ramp, slope, seed):
+    """The ramp's half-width is at least ``min_ramp`` (as far as the window allows) and a
+    smaller ``ramp_slope`` never makes it narrower; the default options are the defaults."""
+    rng = np.random.default_rng(seed)
+    q = np.cumsum(rng.standard_normal((m, 3)) * 0.1, axis=0) + rng.standard_normal(3)
+    _, half = seam_ramp(q, options=LoopOptions(min_ramp=min_ramp, ramp_slope=slope))
+    cap = min(max(1, int(m * LoopOptions().max_ramp_fraction)), m // 2)
+    assert half == cap or half >= min_ramp
+    _, flatter = seam_ramp(q, options=LoopOptions(min_ramp=min_ramp, ramp_slope=slope / 2))
+    assert flatter >= half
+    assert seam_ramp(q)[1] == seam_ramp(q, options=LoopOptions())[1]
 
 
 # -- root motion ----------------------------------------------------------------------------
