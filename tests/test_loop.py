@@ -13,15 +13,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from mocapgeo.errors import MocapError
-from mocapgeo.io import load
-from mocapgeo.manifold.closed import residual
-from mocapgeo.loop import rootmotion
-from mocapgeo.loop import seam
-from mocapgeo.loop.loopify import LoopOptions, in_place_motions, loopify, seam_ramp
-from mocapgeo.loop.window import Window, cycle_period, find_window, lag_differences, pose_features
 from mocapgeo.body.kinematics import local_rotations, world_positions
 from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
+from mocapgeo.errors import MocapError
+from mocapgeo.io import load
+from mocapgeo.loop import rootmotion, seam
+from mocapgeo.loop.loopify import LoopOptions, in_place_motions, loopify, seam_ramp
+from mocapgeo.loop.window import Window, cycle_period, find_window, lag_differences, pose_features
+from mocapgeo.manifold.closed import residual
 
 # acceptance numbers of issue 4
 POSE_GAP = 1e-6          # rad, every angle

@@ -196,8 +196,8 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
     _check_plot(plot_path)
     cycles = _cycles(cycles_text)
     dsts = output_paths(a_path, b_path, s_list, output, fmt)
-    from mocapgeo.io import format_of, save
     from mocapgeo.blending.blend import blend as run_blend
+    from mocapgeo.io import format_of, save
 
     fmts = [format_of(d, fmt) if d != "-" or fmt else "bvh" for d in dsts]
     a = _load(a_path, asf)
@@ -291,9 +291,9 @@ def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, li
     paths = expand_inputs(inputs)
     if weights and len(weights) != len(paths):
         raise click.UsageError(f"{len(weights)} weights for {len(paths)} inputs")
-    from mocapgeo.io import format_of, save
     from mocapgeo.blending.blend import is_cyclic
     from mocapgeo.blending.mean import mean_motion
+    from mocapgeo.io import format_of, save
 
     f = format_of(output, fmt) if output != "-" or fmt else "bvh"
     motions = [_load(p, asf) for p in paths]
