@@ -130,7 +130,7 @@ def test_weight_options_reach_the_curves_the_index_and_cluster(tmp_path, option,
     via = run("distance", db, *base, option, f"{other:g}", "--format", "json")
     assert via.stdout == changed.stdout
     refused = run("distance", db, *base)
-    assert refused.returncode == 1 and f"{option} {other:g}" in refused.stderr
+    assert refused.returncode == 1 and f"{key} {other:g}" in refused.stderr
     assert run("distance", *SAMPLE_FILES, option, "-1").returncode == 2
 
     def cophenetic(*args, stdin=None):
