@@ -46,9 +46,9 @@ def test_features_are_part_of_every_key():
 
 
 @pytest.mark.parametrize("field, kept, other, named", [
-    ("features", "euler", "rotvec", "--features euler"),
-    ("heading_weight", 4.0, 2.0, "--heading-weight 4"),
-    ("route_weight", 0.25, 0.5, "--route-weight 0.25"),
+    ("features", "euler", "rotvec", "features euler"),
+    ("heading_weight", 4.0, 2.0, "heading_weight 4"),
+    ("route_weight", 0.25, 0.5, "route_weight 0.25"),
 ])
 def test_index_keeps_its_curve_options_and_refuses_others(tmp_path, field, kept, other, named):
     """An index gives the matrix of its files, and refuses curves made another way, naming
