@@ -70,7 +70,7 @@ def source_frames(paths, options):
     own frames (``motion_curve`` with M = F - 1 resamples onto the frames themselves)."""
     from mocapgeo.body.features import feature_names
     from mocapgeo.io import load
-    from mocapgeo.library import dataset
+    from mocapgeo.library import motion_curves
 
     out, names = [], None
     for p in paths:
@@ -78,7 +78,7 @@ def source_frames(paths, options):
         names = names or feature_names(motion.skeleton)
         opts = dataclasses.replace(options, samples=motion.n_frames - 1)
         out.append((os.path.splitext(os.path.basename(p))[0],
-                    dataset.motion_curve(motion, opts)))
+                    motion_curves.motion_curve(motion, opts)))
     return out, names
 
 
@@ -105,7 +105,7 @@ def mirror_map(feature_names: list[str], n: int, heading_weight: float):
 
 def variant(frames: np.ndarray, rng, mirror, options) -> tuple[np.ndarray, str]:
     """One variant (M+1, n) of a take's frame features (F, n), and what was done to it."""
-    from mocapgeo.library.dataset import ROUTE_DIMS
+    from mocapgeo.library.motion_curves import ROUTE_DIMS
     from mocapgeo.manifold.curves import resample
 
     f = frames.shape[0]

@@ -12,7 +12,7 @@ from core_synth import smooth_curve
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mocapgeo.library import dataset, search
+from mocapgeo.library import dataset, motion_curves, search
 from mocapgeo.library import distance as dist
 from mocapgeo.manifold import reparam
 
@@ -46,8 +46,8 @@ def test_bound_is_below_the_computed_distance(seed, m, n, amp, start, scale):
 @needs_shared
 def test_bound_is_below_the_subject16_distances():
     cs = dataset.load_set(sorted(str(p) for p in SUBJECT16.glob("16_[0-4]?.amc"))[::4],
-                          dataset.CurveOptions(40))
-    prepared = dataset.prepare(cs.curves, "shape", cs.options.route_weight)
+                          motion_curves.CurveOptions(40))
+    prepared = dataset.metric_data(cs.curves, "shape", cs.options.route_weight)
     norms, routes = search.shape_norms(cs.curves, cs.options.route_weight)
     for i in range(len(cs)):
         lb = search.lower_bounds(norms[i], routes[i], norms, routes, cs.options.route_weight, 40)
@@ -70,7 +70,7 @@ def _synthetic_set(n_curves: int, m: int, seed: int) -> dataset.CurveSet:
     keys = [hashlib.sha256(c.tobytes()).hexdigest() for c in curves]
     names = [f"c{i:02d}" for i in range(n_curves)]
     return dataset.CurveSet(tuple(names), tuple(names), tuple(keys), tuple(keys), curves,
-                            dataset.CurveOptions(m))
+                            motion_curves.CurveOptions(m))
 
 
 @pytest.mark.parametrize("k", [1, 3])

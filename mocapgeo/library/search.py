@@ -4,7 +4,7 @@
     lower_bounds(probe_norms, probe_route, norms, routes, weight, M) -> (N,) radians
     knn(probe, db, k, opts, ...) -> Neighbours (names, distances, how many were computed)
 
-The bound (MATH.md s.6): a reparametrization (q o gamma) sqrt(gamma') keeps the L2 norm of
+The bound (docs/geometry.md §6): a reparametrization (q o gamma) sqrt(gamma') keeps the L2 norm of
 every coordinate function of q, so by Cauchy-Schwarz on each coordinate
 <q1, (q2 o gamma) sqrt(gamma')> <= sum_i |q1_i| |q2_i| for every warp and start point, and the
 shape distance is at least arccos(sum_i |q1_i| |q2_i|), the angle between the two curves'
@@ -41,9 +41,9 @@ ROUND = 16
 def shape_norms(curves: np.ndarray, route_weight: float) -> tuple[np.ndarray, np.ndarray | None]:
     """Per-coordinate L2 norms (N, n) of the shape metric's unit SRVs of (N, M+1, n') curves,
     rows of unit length, and the route SRVs (N, M, ROUTE_DIMS) (None without a route)."""
-    from mocapgeo.library.dataset import Routed, prepare
+    from mocapgeo.library.dataset import Routed, metric_data
 
-    prepared = prepare(curves, "shape", route_weight)
+    prepared = metric_data(curves, "shape", route_weight)
     main = prepared.main if isinstance(prepared, Routed) else prepared
     norms = np.stack([_norms(p.q) for p in main]) if len(main) else np.zeros((0, 0))
     return norms, (prepared.route if isinstance(prepared, Routed) else None)
@@ -76,8 +76,8 @@ def norms_for(cs, stored: dict[str, np.ndarray]) -> np.ndarray:
 
 
 def route_srvs(curves: np.ndarray) -> np.ndarray:
-    """SRVs (N, M, ROUTE_DIMS) of the route columns of (N, M+1, n) curves (as ``prepare``)."""
-    from mocapgeo.library.dataset import ROUTE_DIMS
+    """SRVs (N, M, ROUTE_DIMS) of the route columns of (N, M+1, n) curves (as ``metric_data``)."""
+    from mocapgeo.library.motion_curves import ROUTE_DIMS
     from mocapgeo.manifold.curves import srv
 
     return np.stack([srv(c) for c in np.asarray(curves)[:, :, -ROUTE_DIMS:]])
