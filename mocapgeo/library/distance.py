@@ -452,10 +452,10 @@ def prepared_set(cs: CurveSet, metric: str, on_error: Callable[[MocapError], Non
     Each such motion is a MocapError naming its file (a take of two frames, NaN curves in an
     index): raised at once without ``on_error``, else handed to it and the motion left out.
     """
-    from mocapgeo.library.dataset import CurveError, prepare
+    from mocapgeo.library.dataset import CurveError, metric_data
 
     try:
-        return cs, prepare(cs.curves, metric, cs.options.route_weight)
+        return cs, metric_data(cs.curves, metric, cs.options.route_weight)
     except CurveError as e:
         bad = dict(e.bad)
     errors = [MocapError(f"no {metric} curve can be made of it: {why}", cs.paths[i])
@@ -468,7 +468,7 @@ def prepared_set(cs: CurveSet, metric: str, on_error: Callable[[MocapError], Non
     if not keep:
         raise MocapError("no motion could be read")
     cs = cs.subset(keep)
-    return cs, prepare(cs.curves, metric, cs.options.route_weight)
+    return cs, metric_data(cs.curves, metric, cs.options.route_weight)
 
 
 def _open_cache(cache, opts: DistanceOptions):
