@@ -70,13 +70,18 @@ def state(folder) -> dict:
     return out
 
 
+#: the line a first run prints before it compiles the alignment kernels
+KERNELS_NOTICE = "mocapgeo: compiling kernels"
+
+
 def assert_refused(r: subprocess.CompletedProcess, names, code: int = 1) -> str:
     """Exit ``code``, one line on stderr ``mocapgeo: ...`` naming each of ``names``, no
     traceback; returns the line."""
     err = r.stderr.decode("utf-8", "replace")
     assert r.returncode == code, (r.returncode, err[-2000:])
     assert "Traceback" not in err, err[-2000:]
-    lines = err.strip().splitlines()
+    # the first run's notice that kernels compile is a message, not part of the error
+    lines = [s for s in err.strip().splitlines() if not s.startswith(KERNELS_NOTICE)]
     assert len(lines) == 1, err[-2000:]
     assert lines[0].startswith("mocapgeo: "), lines
     for n in [names] if isinstance(names, str) else names:
