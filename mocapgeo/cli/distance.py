@@ -235,7 +235,6 @@ def index(inputs, samples, channels, root_weight, heading_weight, route_weight, 
     cs = dataset.load_set(paths, opts, asf=asf, on_error=rep.error if keep_going else None,
                           reuse=old)
     from mocapgeo.library import search
-
     from mocapgeo.library.distance import prepared_set
 
     stored = search.load_shape_norms(output) if old is not None else {}
