@@ -75,7 +75,7 @@ def plot_loop(motion, result, path: str, source: str = "") -> None:
         ax.axvline(seam_x, color="C3", linewidth=0.9, linestyle=":")
         ax.set_title(f"{label}: the frames around the seam (red dots), every {STRIP_STEP} "
                      "frames, numbered as in the loop", fontsize=8)
-    rep = result.report
+    rep = result.report.to_dict()
     w, gap_b, gap_a = rep["window"], rep["before"], rep["after"]
     name = os.path.basename(source) if source else "motion"
     fig.suptitle(f"{name}: loop of frames {w['start']}..{w['end'] - 1} ({w['frames']} frames, "
