@@ -15,9 +15,10 @@ PACKAGE = ROOT / "mocapgeo"
 HEAVY = ("numpy", "numba", "scipy", "matplotlib", "dask", "distributed")
 #: imports allowed inside functions: the optional or slow-starting libraries
 LAZY = ("numba", "matplotlib", "dask", "distributed")
-#: the packages whose imports all sit at module top (but for LAZY)
-TOP_IMPORTS = ("mocapgeo.io", "mocapgeo.body", "mocapgeo.manifold", "mocapgeo.plot",
-               "mocapgeo.api", "mocapgeo.threads", "mocapgeo.errors")
+#: the packages and modules whose imports all sit at module top (but for LAZY)
+TOP_IMPORTS = ("mocapgeo.io", "mocapgeo.manifold", "mocapgeo.plot", "mocapgeo.api",
+               "mocapgeo.threads", "mocapgeo.errors", "mocapgeo.body.model",
+               "mocapgeo.body.kinematics", "mocapgeo.body.features", "mocapgeo.body.convert")
 
 
 def module_names() -> list[str]:

@@ -22,13 +22,14 @@ out again in the AMC's line order.  ``Skeleton.meta`` keeps the whole file in pl
 from __future__ import annotations
 
 import re
+import warnings
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from mocapgeo.errors import MocapError
-from mocapgeo.io.numbers import fmt, whole_number
 from mocapgeo.body.model import Channel, Joint, Skeleton
+from mocapgeo.errors import MocapError, MocapWarning
+from mocapgeo.io.numbers import fmt, whole_number
 
 #: sections an ASF may hold, each at most once
 SECTIONS = (":version", ":name", ":units", ":documentation", ":root", ":bonedata",
@@ -111,10 +112,6 @@ def _warn_degree_like_radians(meta: dict, path) -> None:
     values += [abs(v) for v in meta["root"]["orientation"]]
     top = max(values, default=0.0)
     if top > FULL_TURN_RAD:
-        import warnings
-
-        from mocapgeo.errors import MocapWarning
-
         where = f"{path}: " if path else ""
         warnings.warn(MocapWarning(f"{where}the units say 'angle rad' but axes or limits reach "
                                    f"{top:g}, beyond a full turn: are they degrees?"),

@@ -33,13 +33,15 @@ import csv
 import io
 import json
 import os
+import zipfile
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from mocapgeo.errors import MocapError
+from mocapgeo.io import open_input, read_bytes
 from mocapgeo.io.atomic import write_bytes, write_text
-from mocapgeo.io.numbers import fmt
+from mocapgeo.io.numbers import MAX_COUNT_DIGITS, fmt
 
 MATRIX_FORMATS = ("csv", "json", "npz")
 #: formats written as text (the others are binary files and cannot go to stdout)
@@ -125,8 +127,6 @@ def matrix_format(path: str, fmt_name: str | None = None) -> str:
 
 def dumps_binary(dm: DistanceMatrix, dtype: str = "float64") -> bytes:
     """The NPZ file of ``dm`` (module docstring), condensed distances as ``dtype``."""
-    import zipfile
-
     if dtype not in NPZ_DTYPES:
         raise MocapError(f"unknown value type {dtype!r} (known: {', '.join(NPZ_DTYPES)})")
     values = dm.condensed().astype(dtype)
@@ -237,8 +237,6 @@ def read_matrix(source: str) -> DistanceMatrix:
     A CSV file is read row by row, so memory stays within a few times the matrix itself; an
     NPZ's (N, N) float64 matrix takes 8 N^2 bytes (800 MB for 10,000 motions).
     """
-    from mocapgeo.io import open_input, read_bytes
-
     source = str(source)
     if "\n" in source or source.lstrip().startswith("{"):
         text, where = source, "<text>"
@@ -279,16 +277,12 @@ SNIFF_CHUNK = 1 << 16
 
 def _starts_with_zip(path: str) -> bool:
     """Whether the file starts with a zip file's signature (an NPZ matrix)."""
-    from mocapgeo.io import open_input
-
     with open_input(path) as fh:
         return fh.read(len(ZIP_MAGIC)) == ZIP_MAGIC
 
 
 def _starts_with_brace(path: str) -> bool:
     """Whether the file's first non-blank character (after a byte-order mark) is '{'."""
-    from mocapgeo.io import open_input
-
     with open_input(path) as fh:
         while True:
             chunk = fh.read(SNIFF_CHUNK)
@@ -382,15 +376,11 @@ def _parse_json(text: str, where: str) -> DistanceMatrix:
 def _json_int(token: str) -> int | float:
     """A JSON integer: an int if it has at most MAX_COUNT_DIGITS digits, else its float (inf
     when out of range: refused by the finiteness check), so no digit count is ever too long."""
-    from mocapgeo.io.numbers import MAX_COUNT_DIGITS
-
     return int(token) if len(token) <= MAX_COUNT_DIGITS else float(token)
 
 
 def is_npz_matrix(path: str) -> bool:
     """Whether ``path`` is an .npz distance matrix (not, e.g., a motion index)."""
-    import zipfile
-
     if not str(path).lower().endswith(".npz"):
         return False
     try:
@@ -402,8 +392,6 @@ def is_npz_matrix(path: str) -> bool:
 
 def _parse_npz(raw: bytes, where: str) -> DistanceMatrix:
     """The matrix of an NPZ file's bytes (module docstring); never unpickles."""
-    import zipfile
-
     try:
         with np.load(io.BytesIO(raw), allow_pickle=False) as z:
             if "format" not in z.files or str(z["format"]) != NPZ_TAG:

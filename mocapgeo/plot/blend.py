@@ -8,7 +8,7 @@ import io
 
 import numpy as np
 
-from mocapgeo.body.kinematics import world_positions
+from mocapgeo.body.kinematics import UP, world_positions
 from mocapgeo.io.atomic import write_bytes
 from mocapgeo.plot.stick import draw_strip, point_parents
 
@@ -29,8 +29,6 @@ def plot_blend(rows, path: str, title: str = "") -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from mocapgeo.body.kinematics import UP
 
     positions = [world_positions(motion) for _, motion in rows]
     height = max(float(np.ptp(p[..., UP])) for p in positions) or 1.0
