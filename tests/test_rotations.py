@@ -120,7 +120,7 @@ def test_blend_and_mean_ignore_the_triples(ra, rb):
 @settings(max_examples=5, deadline=None)
 @given(rewrite=rewrites)
 def test_distances_ignore_the_triples(rewrite):
-    from mocapgeo.library import dataset, motion_curves
+    from mocapgeo.library import dataset, motion_curves, pairs
     from mocapgeo.library import distance as dist
 
     a, b = sample("16_15"), sample("16_35")
@@ -133,8 +133,8 @@ def test_distances_ignore_the_triples(rewrite):
             assert np.max(np.abs(ca - c2)) < 1e-9
             if metric == "shape" and features == "bones":
                 prepared = dataset.metric_data(np.stack([ca, cb, c2]), metric,
-                                           opts.curve.route_weight)
-                d, _ = dist.pair_block(prepared, np.array([[0, 1], [2, 1]]), metric)
+                                               opts.curve.route_weight)
+                d, _ = pairs.pair_block(prepared, np.array([[0, 1], [2, 1]]), metric)
                 assert abs(d[0] - d[1]) < 1e-9
 
 
