@@ -165,7 +165,7 @@ def loopify(motion: MotionLike, *, start: int | None = None, end: int | None = N
 
 @_single_blas_thread
 def blend(a: MotionLike, b: MotionLike, s: float | Sequence[float], *, space: str = "auto",
-          linear: bool = False, samples: int | None = None, fps: float | None = None,
+          method: str = "geodesic", samples: int | None = None, fps: float | None = None,
           skeleton: str | Skeleton | None = None,
           window_a: tuple[int, int] | None = None, window_b: tuple[int, int] | None = None,
           cycles: tuple[int, int] | None = None, fit_feet: bool | None = None,
@@ -182,8 +182,8 @@ def blend(a: MotionLike, b: MotionLike, s: float | Sequence[float], *, space: st
         'open': slerp on open curves; 'closed': geodesic on closed curves (loops); 'shape':
         ``b`` aligned to ``a`` over start point and warp, then 'closed'; 'auto': 'shape' if
         both takes are cyclic, else 'open'.
-    linear : bool
-        The baseline: the joint angles mixed linearly at equal normalized time.
+    method : {'geodesic', 'linear'}
+        'linear' is the baseline: the joint angles mixed linearly at equal normalized time.
     samples : int, optional
         Segments M of the common curve grid (default: ``a``'s clip's frames).
     fps : float, optional
@@ -197,7 +197,7 @@ def blend(a: MotionLike, b: MotionLike, s: float | Sequence[float], *, space: st
         Gait cycles per loop of ``a`` and ``b`` (closed and shape; default: matched).
     fit_feet : bool, optional
         Fit the blended root path so that feet on the ground do not slide (default: yes,
-        except for ``linear``).
+        except for the 'linear' method).
     asf : str or os.PathLike, optional
         The skeleton of .amc paths.
 
@@ -215,7 +215,7 @@ def blend(a: MotionLike, b: MotionLike, s: float | Sequence[float], *, space: st
         skeleton = mb.skeleton
     elif skeleton in (None, "a"):
         skeleton = ma.skeleton
-    return blending.blend(ma, mb, s_values, space=chosen, linear=linear, samples=samples,
+    return blending.blend(ma, mb, s_values, space=chosen, method=method, samples=samples,
                           frame_time=None if fps is None else 1.0 / fps, skeleton=skeleton,
                           windows=(window_a, window_b), fit_feet=fit_feet, cycles=cycles)
 
@@ -223,7 +223,7 @@ def blend(a: MotionLike, b: MotionLike, s: float | Sequence[float], *, space: st
 @_single_blas_thread
 def mean(motions: Sequence[MotionLike], *, weights: Sequence[float] | None = None,
          space: str = "auto", samples: int | None = None, fps: float | None = None,
-         fit_feet: bool | None = None, linear: bool = False,
+         fit_feet: bool | None = None, method: str = "karcher",
          asf: str | os.PathLike | None = None) -> MeanResult:
     """The weighted Karcher mean of several motions (e.g. a typical walk).
 
@@ -240,9 +240,9 @@ def mean(motions: Sequence[MotionLike], *, weights: Sequence[float] | None = Non
     fps : float, optional
         Output frames per second (default: the first motion's).
     fit_feet : bool, optional
-        Fit the mean's root path to the feet (default: yes, except for ``linear``).
-    linear : bool
-        The baseline: the weighted average of the curves at the aligned times.
+        Fit the mean's root path to the feet (default: yes, except for the 'linear' method).
+    method : {'karcher', 'linear'}
+        'linear' is the baseline: the weighted average of the curves at the aligned times.
     asf : str or os.PathLike, optional
         The skeleton of .amc paths.
 
@@ -258,7 +258,8 @@ def mean(motions: Sequence[MotionLike], *, weights: Sequence[float] | None = Non
     chosen = blending.auto_space(ms) if space == "auto" else space
     return mean_motion(ms, list(weights) if weights else None, space=chosen, samples=samples,
                        frame_time=None if fps is None else 1.0 / fps,
-                       fit_feet=(not linear) if fit_feet is None else fit_feet, linear=linear)
+                       fit_feet=(method != "linear") if fit_feet is None else fit_feet,
+                       method=method)
 
 
 _DISTANCE_OPTIONS = """

@@ -120,7 +120,7 @@ def test_loopify_in_memory_writes_the_commands_bytes(tmp_path):
     run_cli("loopify", WALK, "-o", tmp_path / "cli.bvh", "-q")
     assert (tmp_path / "api.bvh").read_bytes() == (tmp_path / "cli.bvh").read_bytes()
     # the loop closes: the frame after the last is the first
-    assert res.motion.n_frames == res.report["window"]["frames"]
+    assert res.motion.n_frames == res.report.window["frames"]
     assert np.allclose(res.after[0], res.after[-1], atol=1e-9)
 
 

@@ -274,27 +274,38 @@ def motion_set(motions: Sequence, options: CurveOptions) -> CurveSet:
     """A CurveSet of Motions in memory, in the order given (as :func:`load_set` of files).
 
     Names are the stems of each motion's ``source`` (as for files), ``motion<i>`` for a motion
-    without one; the digests are :func:`motion_sha256`.  All motions must share one channel
-    layout.
+    without one; the digests are :func:`motion_sha256`.  Motions of different skeleton layouts
+    are compared on their bodies, as :func:`load_set` does.
     """
     if not motions:
         raise MocapError("no motions given")
-    sources, curves, shas = [], [], []
+    try:
+        return _motion_set(motions, options)
+    except MixedLayouts:
+        return _motion_set(motions, rig_free(options))
+
+
+def _motion_set(motions: Sequence, options: CurveOptions) -> CurveSet:
+    """:func:`motion_set` without the switch: MixedLayouts when layouts differ (not 'bones')."""
+    sources, curves, shas, layouts = [], [], [], []
     for i, motion in enumerate(motions):
         source = motion.source or f"motion{i}"
         try:
             curve = motion_curve(motion, options)
-            if not motion.skeleton.same_layout(motions[0].skeleton):
-                raise MocapError(f"its skeleton differs from {sources[0]}'s (joints or"
-                                 " channels); distances need one skeleton layout")
+            layout = "" if options.features == RIG_FREE else layout_key(motion.skeleton)
+            if layouts and layout != layouts[0]:
+                raise MixedLayouts(f"its skeleton differs from {sources[0]}'s", source)
+        except MixedLayouts:
+            raise
         except MocapError as e:
             raise e.with_path(source) from None
         sources.append(source)
         curves.append(curve)
         shas.append(motion_sha256(motion))
+        layouts.append(layout)
     keys = [content_key(sha, "", options) for sha in shas]
     return CurveSet(tuple(_display_names(sources)), tuple(sources), tuple(shas), tuple(keys),
-                    np.stack(curves), options)
+                    np.stack(curves), options, tuple(layouts))
 
 
 # -- per-metric preparation --------------------------------------------------------------------
