@@ -14,7 +14,7 @@ from mocapgeo.errors import MocapError
 from mocapgeo.library import dataset, motion_curves
 from mocapgeo.library import distance as dist
 from mocapgeo.library.motion_curves import CurveOptions
-from mocapgeo.manifold.curves import resample
+from mocapgeo.manifold.curves import lowpass, resample
 
 SAMPLE_TAKES = ("16_01", "16_15", "16_35")
 SAMPLE_FILES = [str(SAMPLES / f"{t}.amc") for t in SAMPLE_TAKES]
@@ -26,12 +26,15 @@ def test_rotvec_curve_is_the_resampled_rotation_vectors_then_heading_and_route()
     c = motion_curves.motion_curve(m, opts)
     rv = joint_rotation_vectors(m)
     assert c.shape == (31, rv.shape[1] + 1 + motion_curves.ROUTE_DIMS)
-    assert np.allclose(c[:, :rv.shape[1]], resample(rv, 30), rtol=0, atol=1e-12)
+    sigma = motion_curves.smoothing_sigma(m, opts)   # every column low-passed alike
+    assert sigma > 0
+    assert np.allclose(c[:, :rv.shape[1]], resample(lowpass(rv, sigma), 30), rtol=0, atol=1e-12)
     euler = motion_curves.motion_curve(m, CurveOptions(30, heading_weight=5.0, route_weight=0.25))
     assert np.array_equal(c[:, rv.shape[1]:], euler[:, -1 - motion_curves.ROUTE_DIMS:])
     with_root = motion_curves.motion_curve(m, CurveOptions(30, "rotations", 2.0, 0.0, 0.0, "rotvec"))
     root = m.angles(m.skeleton.columns("root_rotation"))
-    assert np.allclose(with_root[:, :3], 2.0 * resample(root, 30), rtol=0, atol=1e-12)
+    assert np.allclose(with_root[:, :3], 2.0 * resample(lowpass(root, sigma), 30), rtol=0,
+                       atol=1e-12)
 
 
 def test_features_are_part_of_every_key():
@@ -48,6 +51,7 @@ def test_features_are_part_of_every_key():
     ("features", "euler", "rotvec", "features euler"),
     ("heading_weight", 4.0, 2.0, "heading_weight 4"),
     ("route_weight", 0.25, 0.5, "route_weight 0.25"),
+    ("smooth", 0.03, 0.0, "smooth 0.03"),
 ])
 def test_index_keeps_its_curve_options_and_refuses_others(tmp_path, field, kept, other, named):
     """An index gives the matrix of its files, and refuses curves made another way, naming

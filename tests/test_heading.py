@@ -14,7 +14,7 @@ from mocapgeo.io import load
 from mocapgeo.library import dataset, motion_curves
 from mocapgeo.library import distance as dist
 from mocapgeo.library.motion_curves import CurveOptions
-from mocapgeo.manifold.curves import resample
+from mocapgeo.manifold.curves import lowpass, resample
 
 #: agreement asked of two headings computed from the same world rotations
 TOL = 1e-9
@@ -82,8 +82,9 @@ def test_heading_column_is_the_weighted_resampled_heading():
     with_h = motion_curves.motion_curve(m, CurveOptions(30, heading_weight=7.0, route_weight=0))
     assert with_h.shape == (31, plain.shape[1] + 1)
     assert np.array_equal(with_h[:, :-1], plain)
-    assert np.allclose(with_h[:, -1], 7.0 * resample(motion_curves.heading(m)[:, None], 30)[:, 0],
-                       rtol=0, atol=1e-12)
+    sigma = motion_curves.smoothing_sigma(m, CurveOptions(30))   # every column alike
+    h = resample(lowpass(motion_curves.heading(m)[:, None], sigma), 30)[:, 0]
+    assert np.allclose(with_h[:, -1], 7.0 * h, rtol=0, atol=1e-12)
 
 
 def test_heading_weight_is_part_of_every_key_and_checked():

@@ -61,7 +61,7 @@ PLOT_EXTENSIONS = (".png", ".svg", ".pdf")
 @click.pass_context
 def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tree_path,
             newick_path, plot_path, html_path, metric, samples, channels, root_weight,
-            heading_weight, route_weight, features, joint_map, asf, cache_dir, jobs, force, quiet,
+            heading_weight, route_weight, features, joint_map, smooth, asf, cache_dir, jobs, force, quiet,
             verbose):
     """Group motions into families: a tree of which takes are most alike, cut into clusters.
 
@@ -95,7 +95,7 @@ def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tr
     distance_args = {"metric": metric, "samples": samples, "channels": channels,
                      "root_weight": root_weight, "heading_weight": heading_weight,
                      "route_weight": route_weight, "features": features,
-                     "joint_map": joint_map, "asf": asf,
+                     "joint_map": joint_map, "smooth": smooth, "asf": asf,
                      "cache_dir": cache_dir, "jobs": jobs}
     dm, source = _read_inputs(ctx, inputs, distance_args, rep)
     labels = None
@@ -210,7 +210,7 @@ def _motions_matrix(paths, a, rep):
 
     opts = dist.options(a["metric"], a["samples"], a["channels"], a["root_weight"],
                         a["heading_weight"], a["route_weight"], a["features"],
-                        load_joint_map(a["joint_map"]).pairs)
+                        load_joint_map(a["joint_map"]).pairs, smooth=a["smooth"])
     with Progress(rep, f"{a['metric']} pairs") as bar:
         return dist.distance_matrix(paths, opts, jobs=n_jobs(a["jobs"]), cache=a["cache_dir"],
                                     progress=bar, on_failure=rep.error, asf=a["asf"])

@@ -22,11 +22,18 @@ METRIC_CHOICES = ("l2", "open", "closed", "shape")
 #: numpy; a test checks they agree)
 HEADING_DEFAULT = 5.0
 ROUTE_DEFAULT = 0.25
+#: default --smooth of the SRV metrics (mocapgeo.library.motion_curves.DEFAULT_SMOOTH, likewise)
+SMOOTH_DEFAULT = 0.03
 
 
 def curve_options(f):
-    """``--samples M``, ``--channels``, ``--features``, the weights and ``--asf`` (distance,
-    index, cluster)."""
+    """``--samples M``, ``--channels``, ``--features``, the weights, ``--smooth`` and ``--asf``
+    (distance, index, cluster)."""
+    f = click.option("--smooth", type=FiniteFloat(min=0, max=0.5), default=None,
+                     help="Low-pass every curve before the SRV: the Gaussian's standard "
+                     "deviation as a fraction of the motion's own period (2 pi RMS angle / RMS "
+                     "angular speed), at least the anti-alias filter of --samples; 0 = none "
+                     f"[default: 0 for l2, {SMOOTH_DEFAULT:g} for the others and for index].")(f)
     f = click.option("--joint-map", type=click.Path(dir_okay=False), default=None,
                      help="TSV 'joint<TAB>role' naming joints the role finder does not know "
                      "(--features bones; see docs/bodies.md).")(f)
@@ -110,7 +117,7 @@ def _scheduler_address(ctx, param, value):
 @force_option
 @verbosity_options
 def distance(inputs, metric, samples, channels, root_weight, heading_weight, route_weight,
-             features, joint_map, asf, cache_dir, jobs, output, fmt, float32, query, k,
+             features, joint_map, smooth, asf, cache_dir, jobs, output, fmt, float32, query, k,
              scheduler, keep_going, force, quiet, verbose):
     """Distance matrix of motions (files, folders, globs, .npz indexes), sorted by name.
 
@@ -139,7 +146,7 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
     rep = reporter(quiet, verbose)
     paths = expand_inputs(inputs, extensions=(".amc", ".bvh", ".npz"))
     opts = dist.options(metric, samples, channels, root_weight, heading_weight, route_weight,
-                        features, load_joint_map(joint_map).pairs)
+                        features, load_joint_map(joint_map).pairs, smooth=smooth)
     try:
         out_fmt = matrix_io.matrix_format(output, fmt)
     except MocapError as e:
@@ -197,7 +204,7 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
 @keep_going_option
 @verbosity_options
 def index(inputs, samples, channels, root_weight, heading_weight, route_weight, features,
-          joint_map, asf, output, keep_going, quiet, verbose):
+          joint_map, smooth, asf, output, keep_going, quiet, verbose):
     """Prepare a motion library once into an .npz index, for fast `distance` and `--query`.
 
     `mocapgeo distance library.npz ...` then skips reading and resampling the takes.  Each
@@ -225,7 +232,8 @@ def index(inputs, samples, channels, root_weight, heading_weight, route_weight, 
                                 else heading_weight,
                                 mcurves.DEFAULT_ROUTE_WEIGHT if route_weight is None
                                 else route_weight, features or mcurves.DEFAULT_FEATURES,
-                                load_joint_map(joint_map).pairs)
+                                load_joint_map(joint_map).pairs,
+                                mcurves.DEFAULT_SMOOTH if smooth is None else smooth)
     old = None
     if os.path.exists(output):
         try:

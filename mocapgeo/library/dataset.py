@@ -177,7 +177,7 @@ def content_key(file_sha: str, skeleton_sha: str, options: CurveOptions) -> str:
 
     text = (f"{file_sha}|{skeleton_sha}|{options.samples}|{options.channels}|"
             f"{options.root_weight!r}|{options.heading_weight!r}|{options.route_weight!r}|"
-            f"{options.features}|{options.joint_map!r}|{__version__}")
+            f"{options.features}|{options.joint_map!r}|{options.smooth!r}|{__version__}")
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -403,6 +403,7 @@ def save_index(cs: CurveSet, path: str, shape_norms: np.ndarray | None = None) -
         route_weight=np.array(cs.options.route_weight), features=np.array(cs.options.features),
         joint_map=np.array(cs.options.joint_map, dtype=str).reshape(-1, 2),
         layouts=np.array(cs.layouts, dtype=str),
+        smooth=np.array(cs.options.smooth),
         **({} if shape_norms is None else {"shape_norms": np.asarray(shape_norms, np.float64)}))
     write_bytes(path, buf.getvalue())
 
@@ -427,7 +428,8 @@ def load_index(path: str) -> CurveSet:
                                        float(z["root_weight"]), float(z["heading_weight"]),
                                        float(z["route_weight"]), str(z["features"]),
                                        tuple(tuple(p) for p in z["joint_map"].tolist())
-                                       if "joint_map" in z.files else ())
+                                       if "joint_map" in z.files else (),
+                                       float(z["smooth"]))
                 names, curves = tuple(z["names"].tolist()), z["curves"]
                 if not all(isinstance(n, str) and n.isprintable() and n for n in names):
                     raise MocapError("its motion names must be non-empty, without control"

@@ -36,6 +36,7 @@ import numpy as np
 
 from mocapgeo.body.model import Motion
 from mocapgeo.errors import MocapError
+from mocapgeo.library.compute import compute_pairs
 from mocapgeo.library.dataset import CurveSet, MixedLayouts, rig_free
 from mocapgeo.library.motion_curves import (
     DEFAULT_CHANNELS,
@@ -43,9 +44,9 @@ from mocapgeo.library.motion_curves import (
     DEFAULT_HEADING_WEIGHT,
     DEFAULT_ROUTE_WEIGHT,
     DEFAULT_SAMPLES,
+    DEFAULT_SMOOTH,
     CurveOptions,
 )
-from mocapgeo.library.compute import compute_pairs
 
 METRICS = ("l2", "open", "closed", "shape")
 #: the metric used when none is asked for (evidence: README.md, "Choices, on subject 16")
@@ -79,12 +80,14 @@ class DistanceOptions:
 #: no heading column (the absolute heading is where the actor faced) and no route.  The SRV
 #: metrics see rates of change: the joints' rotation vectors, the heading's turns and the route
 #: term, which stand in for the root's Euler channels and mean the same for every file
-#: convention (studies/subject16_heading/, studies/subject16_route/)
+#: convention (studies/subject16_heading/, studies/subject16_route/), low-passed at the
+#: motion's time scale, since the SRV of raw capture is mostly its noise (docs/metric.md)
 METRIC_DEFAULTS = {
     "l2": {"channels": DEFAULT_CHANNELS, "heading_weight": 0.0, "route_weight": 0.0,
-           "features": "euler"},
+           "features": "euler", "smooth": 0.0},
     **{m: {"channels": DEFAULT_CHANNELS, "heading_weight": DEFAULT_HEADING_WEIGHT,
-           "route_weight": DEFAULT_ROUTE_WEIGHT, "features": DEFAULT_FEATURES}
+           "route_weight": DEFAULT_ROUTE_WEIGHT, "features": DEFAULT_FEATURES,
+           "smooth": DEFAULT_SMOOTH}
        for m in ("open", "closed", "shape")},
 }
 
@@ -93,11 +96,12 @@ def options(metric: str = DEFAULT_METRIC, samples: int = DEFAULT_SAMPLES,
             channels: str | None = None, root_weight: float = 1.0,
             heading_weight: float | None = None,
             route_weight: float | None = None, features: str | None = None,
-            joint_map: tuple[tuple[str, str], ...] = ()) -> DistanceOptions:
+            joint_map: tuple[tuple[str, str], ...] = (),
+            smooth: float | None = None) -> DistanceOptions:
     """DistanceOptions(metric, CurveOptions(samples, channels, root_weight, heading_weight,
-    route_weight, features, joint_map)); None takes the metric's ``METRIC_DEFAULTS``."""
+    route_weight, features, joint_map, smooth)); None takes the metric's ``METRIC_DEFAULTS``."""
     given = {"channels": channels, "heading_weight": heading_weight,
-             "route_weight": route_weight, "features": features}
+             "route_weight": route_weight, "features": features, "smooth": smooth}
     defaults = METRIC_DEFAULTS.get(metric, METRIC_DEFAULTS[DEFAULT_METRIC])  # unknown: refused
     chosen = {k: defaults[k] if v is None else v for k, v in given.items()}
     return DistanceOptions(metric, CurveOptions(samples, root_weight=root_weight,
@@ -268,7 +272,8 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
                                      f" {o.samples}, channels {o.channels}, root_weight"
                                      f" {o.root_weight:g}, heading_weight {o.heading_weight:g},"
                                      f" route_weight {o.route_weight:g}, features"
-                                     f" {o.features}); rebuild it or use those options", p)
+                                     f" {o.features}, smooth {o.smooth:g}); rebuild it or use"
+                                     " those options", p)
                 sets.append(ix)
         files = [p for p in paths if not is_index(p)]
         if files:

@@ -1,7 +1,9 @@
 """The one map from a Motion to a curve (and back): what the geometry of ``mocapgeo.manifold`` sees.
 
-    CurveOptions(samples, channels, root_weight, heading_weight, route_weight, features)
-                                             what a comparison curve is made of
+    CurveOptions(samples, channels, root_weight, heading_weight, route_weight, features,
+                 smooth)                     what a comparison curve is made of
+    time_scale(motion) -> frames             the motion's own time scale (its RMS period)
+    smoothing_sigma(motion, options) -> frames   the low-pass before resampling
     motion_curve(motion, options) -> (M+1, n)  the curve the library compares (resampled)
     heading(motion) -> (F,)                  the root's heading about the vertical, unwrapped
     route(motion) -> (F, 2)                  the root's path on the ground, start frame, heights
@@ -12,6 +14,14 @@ A comparison curve is the motion's angle channels in radians, unwrapped (docs/ge
 or each joint's rotation vector, resampled on the rescaled time axis [0, 1] to M + 1 points (M
 segments), so that clips of any length and frame rate compare on the same grid.  Root
 translation enters only through the route (below).
+
+With ``smooth`` > 0 every column is low-passed before it is resampled (docs/metric.md): a
+zero-phase Gaussian whose standard deviation is ``smooth`` times the motion's
+:func:`time_scale` (its RMS period), widened where needed to the anti-alias filter of the M
+grid (:func:`mocapgeo.manifold.curves.antialias_sigma`).  The SRV is a derivative and weighs
+fast wiggles strongly; the filter keeps what belongs to the motion and drops capture noise
+and what M points cannot represent, so that the distances depend less on the frame rate, on
+the tempo and on M.
 
 With ``heading_weight`` > 0 the curve gets one more column: the root's heading (its yaw about
 the vertical ``kinematics.UP``), computed from the root's world rotation by forward
@@ -46,7 +56,7 @@ from mocapgeo.body.kinematics import UP, local_rotations, local_translations, sk
 from mocapgeo.body.roles import JointMap, find_roles
 from mocapgeo.body.rotations import continuous_euler
 from mocapgeo.errors import MocapError
-from mocapgeo.manifold.curves import evaluate, resample, sample_times
+from mocapgeo.manifold.curves import antialias_sigma, evaluate, lowpass, resample, sample_times
 
 #: channel selections: joint rotations only, or with the root's rotation
 CHANNELS = ("joints", "rotations")
@@ -75,6 +85,14 @@ ROUTE_DIMS = 2
 #: Chosen on subject 16 on the walks and checked on the runs, and the other way round: the
 #: middle of 0.2..0.3, where every linkage stays exact (studies/subject16_route/)
 DEFAULT_ROUTE_WEIGHT = 0.25
+#: default smoothing of the SRV metrics and the index: the low-pass's standard deviation as a
+#: fraction of the motion's time scale, 0 = off (docs/metric.md; bench/metric.py measures it)
+DEFAULT_SMOOTH = 0.03
+#: largest smoothing accepted (periods): wider, the filter blurs the cycle itself away
+MAX_SMOOTH = 0.5
+#: the rate of change of :func:`time_scale` is a central difference over +- this (seconds)
+VELOCITY_SPAN_S = 1.0 / 30.0
+
 @dataclass(frozen=True)
 class CurveOptions:
     """What a curve is made of.
@@ -91,7 +109,9 @@ class CurveOptions:
     the body's segments found by role, in the body's heading frame: the same whatever the rig,
     its rest pose and joint names; the heading column and the route are then the body's, from
     the hips and shoulders and the pelvis); joint_map: (joint name, role) pairs naming joints
-    that the role finder does not know (``--joint-map``, used by 'bones').
+    that the role finder does not know (``--joint-map``, used by 'bones'); smooth: standard deviation of the
+    Gaussian low-pass applied before resampling, as a fraction of the motion's
+    :func:`time_scale` (periods), 0 = none (the curve samples the frames as they are).
     """
 
     samples: int = DEFAULT_SAMPLES
@@ -101,6 +121,7 @@ class CurveOptions:
     route_weight: float = DEFAULT_ROUTE_WEIGHT
     features: str = DEFAULT_FEATURES
     joint_map: tuple[tuple[str, str], ...] = ()
+    smooth: float = DEFAULT_SMOOTH
 
     def __post_init__(self):
         if int(self.samples) < MIN_SAMPLES:
@@ -120,6 +141,11 @@ class CurveOptions:
         rw = float(self.route_weight)
         if not (np.isfinite(rw) and rw >= 0):
             raise MocapError(f"route_weight must be 0 or positive, not {self.route_weight}")
+        sm = float(self.smooth)
+        if not (np.isfinite(sm) and 0 <= sm <= MAX_SMOOTH):
+            raise MocapError(f"smooth must be between 0 and {MAX_SMOOTH:g} periods, not "
+                             f"{self.smooth}")
+        object.__setattr__(self, "smooth", sm + 0.0)
         object.__setattr__(self, "samples", int(self.samples))
         object.__setattr__(self, "root_weight", w)
         object.__setattr__(self, "heading_weight", hw + 0.0)
@@ -184,17 +210,54 @@ def ground_path(motion, position: np.ndarray, heading0: float) -> np.ndarray:
     return np.column_stack([c * da + s * db, c * db - s * da]) / height
 
 
+def time_scale(motion) -> float:
+    """The motion's own time scale, in frames (> 0): its RMS period 2 pi |x|_rms / |x'|_rms.
+
+    x: the joints' angles (radians, the motion's linear trend removed), x' their rate of change
+    (central differences over +- ``VELOCITY_SPAN_S``, so not one noisy frame).  A sinusoid
+    of period T gives T; a gait gives a fraction of its cycle (its harmonics weighted by
+    their energy), a jump the pace of its swing.  Unlike a detected gait period it is defined
+    for every motion and moves little with the frame rate, the tempo or a light blur (a
+    period search jumps between one and two cycles, or finds none, on short takes).
+    """
+    angles = motion.angles(motion.skeleton.columns("joint_rotation"))
+    f = len(angles)
+    span = max(1, round(VELOCITY_SPAN_S * motion.fps))
+    if angles.shape[1] == 0 or f <= 2 * span:
+        return float(max(1, f - 1))
+    t = np.arange(f, dtype=np.float64)
+    basis = np.column_stack([np.ones(f), t - t.mean()])
+    coef, *_ = np.linalg.lstsq(basis, angles, rcond=None)
+    spread = np.sqrt(np.mean(np.sum((angles - basis @ coef) ** 2, axis=1)))
+    rate = np.sqrt(np.mean(np.sum((angles[2 * span:] - angles[:-2 * span]) ** 2, axis=1))) / (
+        2 * span)                                    # radians per frame
+    if not (rate > 0 and spread > 0):
+        return float(max(1, f - 1))
+    return float(min(2 * np.pi * spread / rate, f - 1))
+
+
+def smoothing_sigma(motion, options: CurveOptions) -> float:
+    """Standard deviation (frames) of the low-pass of :func:`motion_curve`: ``smooth`` times
+    the :func:`time_scale`, at least the anti-alias filter of ``samples`` (0 if smooth = 0)."""
+    if options.smooth <= 0:
+        return 0.0
+    return max(options.smooth * time_scale(motion),
+               antialias_sigma(motion.n_frames, options.samples))
+
+
 def motion_curve(motion, options: CurveOptions) -> np.ndarray:
     """(M+1, n) radians: the motion's selected angle channels, unwrapped, time-rescaled (with
     ``features`` 'rotvec' the joints' rotation vectors replace their Euler channels; with
     'bones' the body's bone directions replace every angle channel); with
     ``heading_weight`` > 0 the weighted :func:`heading` is the next column; with
-    ``route_weight`` > 0 the (unweighted) :func:`route` fills the last ``ROUTE_DIMS``."""
+    ``route_weight`` > 0 the (unweighted) :func:`route` fills the last ``ROUTE_DIMS``.
+    Every column is low-passed by :func:`smoothing_sigma` before it is resampled."""
     if motion.n_frames < MIN_FRAMES:
         raise MocapError(f"has {motion.n_frames} frame(s); a curve needs at least {MIN_FRAMES}",
                          motion.source or None)
     if options.features == "bones":
-        return resample(_body_columns(motion, options), options.samples)
+        body = _body_columns(motion, options)
+        return resample(lowpass(body, smoothing_sigma(motion, options)), options.samples)
     cols = channel_columns(motion.skeleton, options.channels)
     if len(cols) == 0:
         raise MocapError(f"no angle channels to compare (channels={options.channels!r})",
@@ -213,7 +276,7 @@ def motion_curve(motion, options: CurveOptions) -> np.ndarray:
         angles = np.column_stack([angles, options.heading_weight * heading(motion)])
     if options.route_weight > 0:
         angles = np.column_stack([angles, route(motion)])
-    return resample(angles, options.samples)
+    return resample(lowpass(angles, smoothing_sigma(motion, options)), options.samples)
 
 
 def _body_columns(motion, options: CurveOptions) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""Curves, resampling, and the exactly invertible SRV map (docs/geometry.md §1-§2).
+"""Curves, resampling (with its low-pass), and the exactly invertible SRV map
+(docs/geometry.md §1-§2).
 
 A *curve* is an (N, n) float64 array of points in R^n (n = number of channels used).
 
@@ -24,6 +25,11 @@ from scipy.interpolate import CubicSpline
 
 #: resampling kinds understood by :func:`resample`
 KINDS = ("linear", "cubic")
+#: response of the anti-alias low-pass (:func:`antialias_sigma`) at the target grid's
+#: Nyquist frequency: what is left of a wiggle that the grid cannot represent
+ANTIALIAS_GAIN = 0.1
+#: the Gaussian kernel of :func:`lowpass` is cut at this many standard deviations
+KERNEL_SIGMAS = 4.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,3 +167,41 @@ def resample(curve: np.ndarray, m: int, closed: bool = False,
         raise ValueError(f"cannot resample to {m} segments")
     n_points = m if closed else m + 1
     return evaluate(curve, sample_times(n_points, closed), closed, kind)
+
+
+def lowpass(curve: np.ndarray, sigma: float, closed: bool = False) -> np.ndarray:
+    """A zero-phase Gaussian low-pass of a curve (N, n), standard deviation ``sigma`` samples.
+
+    Open curves are extended past each end by point reflection (c_0 - (c_k - c_0), ...), so
+    a straight piece stays straight, the end points stay where they are and the ends keep
+    their slope (a plain mirror would flatten the velocity, which the SRV sees, at both
+    ends); closed curves are periodic.  sigma <= 0 returns a copy.
+    """
+    c = np.array(curve, dtype=np.float64)
+    if c.ndim != 2:
+        raise ValueError(f"curve must be (N, n), got shape {c.shape}")
+    if not sigma > 0 or len(c) < 2:
+        return c
+    from scipy.ndimage import gaussian_filter1d
+
+    if closed:
+        return gaussian_filter1d(c, sigma, axis=0, mode="wrap", truncate=KERNEL_SIGMAS)
+    pad = min(len(c) - 1, int(np.ceil(KERNEL_SIGMAS * sigma)))
+    ext = np.concatenate([2.0 * c[:1] - c[pad:0:-1], c, 2.0 * c[-1:] - c[-2:-pad - 2:-1]])
+    out = gaussian_filter1d(ext, sigma, axis=0, mode="nearest", truncate=KERNEL_SIGMAS)
+    return out[pad:pad + len(c)]
+
+
+def antialias_sigma(n_points: int, m: int, closed: bool = False) -> float:
+    """Standard deviation (samples of the input) of the Gaussian that anti-aliases resampling
+    a curve of ``n_points`` points to ``m`` segments: its response at the target's Nyquist
+    frequency (m / 2 cycles per unit time) is ``ANTIALIAS_GAIN``.  0 when the target grid is
+    not coarser than the input's.
+
+    The Gaussian of standard deviation s (unit time) passes exp(-2 pi^2 s^2 f^2) of frequency
+    f, so s = sqrt(-2 ln g) / (pi m), in samples times the input's segments.
+    """
+    segments = n_points if closed else n_points - 1
+    if m >= segments:
+        return 0.0
+    return float(np.sqrt(-2.0 * np.log(ANTIALIAS_GAIN)) / (np.pi * m) * segments)
