@@ -155,4 +155,4 @@ def test_gimbal_joints_loop_by_their_rotations():
     ang = m.angles(cols)
     assert np.max(np.abs(chart.decode(chart.encode(ang), ang) - ang)) < 1e-9
     r = loopify(m)
-    assert r.report["change"]["pose_max_heights"] < 0.03
+    assert r.report.change["pose_max_heights"] < 0.03

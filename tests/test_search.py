@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 from mocapgeo.library import dataset, motion_curves, search
 from mocapgeo.library import distance as dist
+from mocapgeo.library.pairs import pair_block
 from mocapgeo.manifold import reparam
 
 
@@ -52,7 +53,7 @@ def test_bound_is_below_the_subject16_distances():
     for i in range(len(cs)):
         lb = search.lower_bounds(norms[i], routes[i], norms, routes, cs.options.route_weight, 40)
         for j in range(i + 1, len(cs)):
-            d, _ = dist.pair_block(prepared, np.array([[i, j]]), "shape")
+            d, _ = pair_block(prepared, np.array([[i, j]]), "shape")
             assert lb[j] <= d[0]
 
 
@@ -107,4 +108,4 @@ def test_query_through_an_index_equals_the_files(tmp_path):
     on_index = runner.invoke(cli, ["distance", "--query", files[0], "-k", "2", str(index),
                                    *args])
     on_files = runner.invoke(cli, ["distance", "--query", files[0], "-k", "2", *files, *args])
-    assert on_index.exit_code == 0 and on_index.output == on_files.output
+    assert on_index.exit_code == 0 and on_index.stdout == on_files.stdout

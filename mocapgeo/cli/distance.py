@@ -30,7 +30,7 @@ def curve_options(f):
     """``--samples M``, ``--channels``, ``--features``, the weights, ``--smooth`` and ``--asf``
     (distance, index, cluster)."""
     f = click.option("--smooth", type=FiniteFloat(min=0, max=0.5), default=None,
-                     help="Low-pass every curve before the SRV: the Gaussian's standard "
+                     help="Low-pass every curve before comparing: the Gaussian's standard "
                      "deviation as a fraction of the motion's own period (2 pi RMS angle / RMS "
                      "angular speed), at least the anti-alias filter of --samples; 0 = none "
                      f"[default: 0 for l2, {SMOOTH_DEFAULT:g} for the others and for index].")(f)

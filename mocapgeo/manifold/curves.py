@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import CubicSpline
+from scipy.ndimage import gaussian_filter1d
 
 #: resampling kinds understood by :func:`resample`
 KINDS = ("linear", "cubic")
@@ -182,7 +183,6 @@ def lowpass(curve: np.ndarray, sigma: float, closed: bool = False) -> np.ndarray
         raise ValueError(f"curve must be (N, n), got shape {c.shape}")
     if not sigma > 0 or len(c) < 2:
         return c
-    from scipy.ndimage import gaussian_filter1d
 
     if closed:
         return gaussian_filter1d(c, sigma, axis=0, mode="wrap", truncate=KERNEL_SIGMAS)
