@@ -5,7 +5,7 @@ BIN     = $(VENV)/bin
 SAMPLES = data/samples
 OUT    ?= build/demo
 
-.PHONY: venv demo test lint bench paper readme readme-check clean
+.PHONY: venv demo test lint bench paper docs docs-check clean
 
 $(BIN)/mocapgeo: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,11 +27,11 @@ test: venv
 	$(BIN)/pytest -q -rs -p no:cacheprovider tests
 
 # the README's commands, run on data/samples: refresh their outputs in place, or check them
-readme: venv
-	$(BIN)/python tests/readme_blocks.py --write
+docs: venv
+	$(BIN)/python tests/doc_blocks.py --write
 
-readme-check: venv
-	$(BIN)/python tests/readme_blocks.py
+docs-check: venv
+	$(BIN)/python tests/doc_blocks.py
 
 lint: venv
 	$(BIN)/ruff check mocapgeo tests bench

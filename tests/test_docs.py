@@ -1,5 +1,5 @@
-"""The README is a short guide whose examples are real: its commands run on the samples and
-print what it shows; and no file of the project speaks of its development history."""
+"""The README is a short guide, and its examples and those of docs/ are real: their commands
+run and print what the pages show; and no file of the project speaks of its development history."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import shutil
 import subprocess
 
 import pytest
-import readme_blocks
+import doc_blocks
 from conftest import ROOT
 
 #: the README's size limit (bytes)
@@ -29,17 +29,21 @@ def test_the_readme_links_exist():
 
 
 @pytest.mark.slow
-def test_the_readme_commands_print_what_it_shows():
-    text = (ROOT / "README.md").read_text()
-    fresh, problems = readme_blocks.run_readme(text)
+@pytest.mark.parametrize("page", doc_blocks.pages(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_the_pages_print_what_they_show(page):
+    text = page.read_text()
+    if doc_blocks.needs_shared(text) and not (doc_blocks.SHARED / "data").is_dir():
+        pytest.skip(f"{page.name} runs on the shared data set, not beside the clone "
+                    f"({doc_blocks.SHARED} is missing; set MOCAPGEO_SHARED)")
+    fresh, problems = doc_blocks.run_page(text)
     assert not problems, problems
-    assert readme_blocks.normalise(fresh) == readme_blocks.normalise(text), (
-        "README outputs are out of date: run make readme")
+    assert doc_blocks.normalise(fresh) == doc_blocks.normalise(text), (
+        f"{page.relative_to(ROOT)}: its outputs are out of date: run make docs")
 
 
 @pytest.mark.skipif(shutil.which("git") is None or not (ROOT / ".git").exists(),
                     reason="not a git checkout (the check reads the tracked files)")
 def test_no_development_history_in_the_project():
     p = subprocess.run(["git", "-C", str(ROOT), "grep", "-nIiE", HISTORY, "--", ".",
-                        ":!tests/test_readme.py"], capture_output=True, text=True, check=False)
+                        ":!tests/test_docs.py"], capture_output=True, text=True, check=False)
     assert p.stdout == "", p.stdout
