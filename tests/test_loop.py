@@ -27,6 +27,7 @@ POSE_GAP = 1e-6          # rad, every angle
 JERK_RATIO = 1.25        # seam velocity change / median inside
 RMS_CHANGE = 2.0         # degrees
 MAX_CHANGE = 10.0        # degrees
+ROOT_SEAM = 1.4          # the root's world acceleration at the seam / the capture's there
 
 # -- a synthetic walker ---------------------------------------------------------------------
 
@@ -136,22 +137,54 @@ def test_window_refuses_a_take_too_short():
 # -- seam ramp ------------------------------------------------------------------------------
 
 
+def _groups(n, cut):
+    """Columns split at ``cut``: [0..cut) together, each later column alone."""
+    return [np.arange(cut)] + [np.array([c]) for c in range(cut, n)] if cut else None
+
+
 @settings(deadline=None, max_examples=40)
-@given(st.integers(8, 80), st.integers(1, 6), st.integers(0, 10_000))
-def test_seam_ramp_removes_the_jump_locally(m, n, seed):
+@given(st.integers(8, 80), st.integers(1, 6), st.integers(0, 6), st.integers(0, 10_000))
+def test_seam_ramp_removes_the_jump_locally(m, n, cut, seed):
+    """Each group's jump shrinks to J sin(pi / 4L) of its own ramp, only the frames within
+    L of the seam move, and the correction is odd about the seam."""
     rng = np.random.default_rng(seed)
-    q = np.cumsum(rng.standard_normal((m, n)) * 0.1, axis=0) + rng.standard_normal(n)
+    cut = min(cut, n)
+    scales = 10.0 ** rng.uniform(-3, 0, n)          # channels that move a lot and very little
+    q = np.cumsum(rng.standard_normal((m, n)) * 0.1 * scales, axis=0) + rng.standard_normal(n)
     q0 = q.copy()
-    out, half = seam_ramp(q)
+    groups = _groups(n, cut)
+    out, half = seam_ramp(q, groups)
     assert np.array_equal(q, q0)  # input untouched
-    jump = np.linalg.norm(q[0] - q[-1])
-    new_jump = np.linalg.norm(out[0] - out[-1])
-    assert 1 <= half <= m // 2
-    assert new_jump <= jump * np.sin(np.pi / (4 * half)) + 1e-12
-    moved = np.nonzero(np.any(out != q, axis=1))[0]
-    assert np.all((moved < half) | (moved >= m - half))
-    # the correction is odd about the seam: it sums to zero
+    for g, cols in enumerate(groups or [np.arange(n)]):
+        assert 1 <= half[g] <= m // 2
+        jump = np.linalg.norm(q[0, cols] - q[-1, cols])
+        new_jump = np.linalg.norm(out[0, cols] - out[-1, cols])
+        assert new_jump <= jump * np.sin(np.pi / (4 * half[g])) + 1e-12
+        moved = np.nonzero(np.any(out[:, cols] != q[:, cols], axis=1))[0]
+        assert np.all((moved < half[g]) | (moved >= m - half[g]))
     np.testing.assert_allclose((out - q).sum(axis=0), 0.0, atol=1e-12)
+
+
+@settings(deadline=None, max_examples=40)
+@given(st.integers(16, 200), st.floats(0.1, 1.0), st.integers(0, 10_000))
+def test_seam_ramp_is_as_gentle_as_each_group(m, slope, seed):
+    """Unless capped by the window, a group's ramp adds at most ``ramp_slope`` times its own
+    median frame-to-frame change to any step, however small that group's motion is next to
+    the others'; alone, the small channels would get the big ones' steep ramp."""
+    rng = np.random.default_rng(seed)
+    q = np.cumsum(rng.standard_normal((m, 4)) * [1.0, 1.0, 1e-2, 1e-3], axis=0)
+    q[-1] += 0.5                                    # the same jump on every channel
+    options = LoopOptions(ramp_slope=slope)
+    groups = _groups(4, 2)
+    out, half = seam_ramp(q, groups, options=options)
+    cap = min(max(1, int(m * options.max_ramp_fraction)), m // 2)
+    for g, cols in enumerate(groups):
+        med = np.median(np.linalg.norm(np.diff(q[:, cols], axis=0), axis=1))
+        added = np.linalg.norm(np.diff(out[:, cols] - q[:, cols], axis=0), axis=1).max()
+        if half[g] < cap:
+            assert added <= slope * med * (1 + 1e-9)
+    _, together = seam_ramp(q, options=options)
+    assert np.all(half[1:] >= together[0])
 
 
 @settings(deadline=None, max_examples=40)
@@ -163,10 +196,10 @@ def test_seam_ramp_follows_its_options(m, min_ramp, slope, seed):
     q = np.cumsum(rng.standard_normal((m, 3)) * 0.1, axis=0) + rng.standard_normal(3)
     _, half = seam_ramp(q, options=LoopOptions(min_ramp=min_ramp, ramp_slope=slope))
     cap = min(max(1, int(m * LoopOptions().max_ramp_fraction)), m // 2)
-    assert half == cap or half >= min_ramp
+    assert half[0] == cap or half[0] >= min_ramp
     _, flatter = seam_ramp(q, options=LoopOptions(min_ramp=min_ramp, ramp_slope=slope / 2))
-    assert flatter >= half
-    assert seam_ramp(q)[1] == seam_ramp(q, options=LoopOptions())[1]
+    assert flatter[0] >= half[0]
+    assert np.array_equal(seam_ramp(q)[1], seam_ramp(q, options=LoopOptions())[1])
 
 
 # -- root motion ----------------------------------------------------------------------------
@@ -347,8 +380,26 @@ def test_samples_loop_within_the_issue_numbers(name):
     m = load(str(SAMPLES / f"{name}.amc"))
     res = loopify(m)
     check_loop(m, res)
+    check_root_seam(m, res)
     assert res.report.root["distance"] > 0
     assert res.report.before["jerk_ratio"] > res.report.after["jerk_ratio"]
+
+
+def check_root_seam(motion: Motion, res) -> None:
+    """The root, which carries every joint, is no rougher where the loop wraps than inside
+    it, or than the capture itself is at those frames: its world acceleration (in place) at
+    the seam is at most ROOT_SEAM times the larger of its median inside the loop and the
+    capture's own at the window's last frame."""
+    from mocapgeo.body.rotations import continuous_euler
+
+    before, after = in_place_motions(continuous_euler(motion), res)
+    w = world_positions(after)[:-1, 0]
+    played = np.concatenate([w[-2:], w, w[:1]])
+    acc = np.linalg.norm(played[2:] - 2 * played[1:-1] + played[:-2], axis=-1)
+    seam_acc, inside = max(acc[0], acc[1]), np.median(acc[2:-1])
+    c = world_positions(before)[-3:, 0]
+    captured = np.linalg.norm(c[2] - 2 * c[1] + c[0])
+    assert seam_acc <= ROOT_SEAM * max(inside, captured), (seam_acc, inside, captured)
 
 
 SUBJECT16_TAKES = ["16_15", "16_16", "16_21", "16_35", "16_36", "16_45", "16_55"]
@@ -362,6 +413,7 @@ def test_subject16_walks_and_runs(name):
     m = load(str(SUBJECT16 / f"{name}.amc"))
     res = loopify(m)
     check_loop(m, res)
+    check_root_seam(m, res)
     disp = res.report.root["displacement"]
     assert np.hypot(*disp) > 10.0  # a walk or run moves on by a stride per cycle
 
@@ -372,3 +424,4 @@ def test_other_subjects_and_tools(rel):
     m = load(str(SHARED / "bvh" / rel))
     res = loopify(m)
     check_loop(m, res)
+    check_root_seam(m, res)

@@ -10,7 +10,10 @@ Pipeline for a window of frames i..j (frame j would repeat frame i, M = j - i se
    of travel);
 3. its SRV q (M, n), normalized; the velocity jump across the seam (q_0 against q_{M-1}, which
    closure alone leaves, the paper's eq. 14) is spread over a raised-cosine ramp of 2L frames
-   on the circle (``seam_ramp``), so the seam is C1: velocity no rougher there than inside;
+   on the circle (``seam_ramp``), so the seam is C1: velocity no rougher there than inside.
+   The rotation channels share one ramp; each length channel (the root's height and track,
+   on another scale) has its own, so the root, which carries every joint, is as smooth at
+   the seam as its own motion;
 4. projection onto the closed curves (Algorithm 1, ``manifold.closed.project``), then the exact
    inverse with the window's own length; the start point is then moved, per channel, to the
    middle of the range of the differences to the original (the constant that halves the
@@ -47,9 +50,9 @@ class LoopOptions:
     """Settings of loopify.
 
     length_per_radian: length channels join the curve at this many skeleton heights per
-    radian; ramp_slope: the seam ramp may add at most this fraction of the median
-    frame-to-frame SRV change; min_ramp: shortest half-width of the seam ramp (frames);
-    max_ramp_fraction: longest half-width of the seam ramp, as a fraction of the window;
+    radian; ramp_slope: a seam ramp may add at most this fraction of its channels' median
+    frame-to-frame SRV change; min_ramp: shortest half-width of a seam ramp (frames);
+    max_ramp_fraction: longest half-width of a seam ramp, as a fraction of the window;
     window: the loop-window search (:class:`~mocapgeo.loop.window.WindowOptions`).
     """
 
@@ -98,9 +101,9 @@ class LoopResult:
     before / after: (M + 1, k) / (M + 1, k) rotation channels in radians of the original
     window and of the loop (its last row = the closing end, = row 0), as Euler angles also for
     the joints the curve holds as rotation vectors (``layout.chart``);
-    columns: the rotation columns of ``before``/``after``; ramp: seam-ramp half-width (frames);
-    curve_before / curve_after: the whole curves (M + 1, n); source_frames: the window's
-    frames (M + 1, C) as read; split, layout: how the curve was built; displacement: (2,)
+    columns: the rotation columns of ``before``/``after``; ramp: the widest seam-ramp
+    half-width (frames); curve_before / curve_after: the whole curves (M + 1, n);
+    source_frames: the window's frames (M + 1, C) as read; split, layout: how the curve was built; displacement: (2,)
     root travel (x, z) per cycle in file axes (see :func:`cycle_displacement`).
     """
 
@@ -131,36 +134,44 @@ def in_place_motions(motion: Motion, result: LoopResult) -> tuple[Motion, Motion
                  for c in (result.curve_before, result.curve_after))
 
 
-def seam_ramp(q: np.ndarray, *, options: LoopOptions = LoopOptions()) -> tuple[np.ndarray, int]:
-    """Spread the jump J = q_0 - q_{M-1} of an SRV (M, n) on the circle over a smooth ramp.
+def seam_ramp(q: np.ndarray, groups: list[np.ndarray] | None = None, *,
+              options: LoopOptions = LoopOptions()) -> tuple[np.ndarray, np.ndarray]:
+    """Spread the jump J = q_0 - q_{M-1} of an SRV (M, n) on the circle over smooth ramps,
+    one per group of channels.
 
     q'_k = q_k + J (S(u_k) - H(u_k)), u_k the signed distance (frames, +-1/2 at the seam) from
     the seam, S the raised-cosine step from 0 at u = -L to 1 at u = L, H the unit step: the
     jump becomes J sin(pi / 4L) and each frame near the seam gets at most that much more
     change (the whole jump is replaced: on noisy capture the neighbours' steps are no better
-    estimate of the true acceleration than zero).  L is chosen so that this is
-    ``options.ramp_slope`` times the median frame-to-frame change of q, within
-    [``min_ramp``, ``max_ramp_fraction`` x M].
-    S - H is odd about the seam, so the ramp moves the curve only near the seam.
-    Returns (q', L); q is not modified.
+    estimate of the true acceleration than zero).  Each group g (column indices; default: all
+    columns together) has its own half-width L_g, chosen so that |J_g| sin(pi / 4L_g) is
+    ``options.ramp_slope`` times the group's median frame-to-frame change |q_{k+1} - q_k|_g,
+    within [``min_ramp``, ``max_ramp_fraction`` x M].  S - H is odd about the seam, so the
+    ramps move the curve only near the seam.
+    Returns (q', L): L (len(groups),) the half-widths in frames (0 where a group has no
+    jump); q is not modified.
     """
     q = np.asarray(q, dtype=np.float64)
     m = len(q)
-    jump = q[0] - q[-1]
-    size = float(np.linalg.norm(jump))
-    med = float(np.median(np.linalg.norm(np.diff(q, axis=0), axis=1))) if m > 2 else 0.0
+    groups = [np.arange(q.shape[1])] if groups is None else groups
     max_ramp = max(1, int(m * options.max_ramp_fraction))
-    if size == 0.0:
-        return q.copy(), 0
-    want = np.pi * size / (4.0 * options.ramp_slope * med) if med > 0 else float(max_ramp)
-    half = int(min(max_ramp, max(options.min_ramp, np.ceil(want))))
-    half = min(half, m // 2)
-    u = np.arange(half) + 0.5
-    step = 0.5 * (1.0 + np.sin(0.5 * np.pi * u / half))  # S(u) for u > 0
     out = q.copy()
-    out[:half] -= jump * (1.0 - step)[:, None]           # after the seam: S - 1
-    out[m - half:] += jump * (1.0 - step)[::-1, None]    # before the seam: S(-u) = 1 - S(u)
-    return out, half
+    halves = np.zeros(len(groups), dtype=int)
+    for g, cols in enumerate(groups):
+        jump = q[0, cols] - q[-1, cols]
+        size = float(np.linalg.norm(jump))
+        if size == 0.0:
+            continue
+        steps = np.linalg.norm(np.diff(q[:, cols], axis=0), axis=1)
+        med = float(np.median(steps)) if m > 2 else 0.0
+        want = np.pi * size / (4.0 * options.ramp_slope * med) if med > 0 else float(max_ramp)
+        half = min(int(min(max_ramp, max(options.min_ramp, np.ceil(want)))), m // 2)
+        u = np.arange(half) + 0.5
+        rest = 0.5 * (1.0 - np.sin(0.5 * np.pi * u / half))    # 1 - S(u) for u > 0
+        out[:half, cols] -= jump * rest[:, None]                # after the seam: S - 1
+        out[m - half:, cols] += jump * rest[::-1, None]         # before: S(-u) = 1 - S(u)
+        halves[g] = half
+    return out, halves
 
 
 def resolve_window(motion: Motion, start: int | None, end: int | None, cycles: int | None,
@@ -273,7 +284,10 @@ def loopify(motion: Motion, *, start: int | None = None, end: int | None = None,
                          motion.source or None) from None
     ramp = 0
     if smooth_seam:
-        qu, ramp = seam_ramp(qu, options=options)
+        k = len(rot)
+        groups = [np.arange(k)] + [np.array([c]) for c in range(k, qu.shape[1])]
+        qu, halves = seam_ramp(qu, groups, options=options)
+        ramp = int(halves.max(initial=0))
     qc, info = closed_curves.project(qu, info=True)
     full = srv_inverse(qc * np.sqrt(length), x[0], closed=False)
     if anchor == "midrange":
