@@ -215,17 +215,18 @@ outputs = []
 for code in json.load(sys.stdin):
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
-        exec(compile(code, "docs/api.md", "exec"), {"__name__": "__main__"})
+        exec(compile(code, "docs", "exec"), {"__name__": "__main__"})
     outputs.append(buf.getvalue())
 print(json.dumps(outputs))
 """
 
 
-def test_the_api_page_prints_what_it_says(tmp_path):
+@pytest.mark.parametrize("page, least", [("api.md", 5), ("settings.md", 2)])
+def test_the_api_page_prints_what_it_says(tmp_path, page, least):
     import json
 
-    examples = doc_examples(ROOT / "docs" / "api.md")
-    assert len(examples) >= 5
+    examples = doc_examples(ROOT / "docs" / page)
+    assert len(examples) >= least
     (tmp_path / "data").symlink_to(ROOT / "data")
     r = subprocess.run([sys.executable, "-c", RUN_EXAMPLES], cwd=tmp_path, capture_output=True,
                        text=True, check=False, timeout=900,

@@ -72,12 +72,11 @@ def test_probe_gives_the_values_of_a_block():
     assert np.array_equal(values, pair_block(prepared, pairs[:2], "shape")[0])
 
 
-def test_unreachable_scheduler_is_one_clear_error(monkeypatch):
-    monkeypatch.setattr(db, "CONNECT_TIMEOUT", "1s")
+def test_unreachable_scheduler_is_one_clear_error():
     cs = dataset.load_set(SAMPLE_FILES, motion_curves.CurveOptions(40))
     with pytest.raises(MocapError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
         dist.distance_matrix(cs, dist.DistanceOptions("l2", cs.options),
-                             scheduler="tcp://127.0.0.1:9")
+                             scheduler="tcp://127.0.0.1:9", connect_timeout="1s")
 
 
 # -- on a LocalCluster -------------------------------------------------------------------------

@@ -237,14 +237,14 @@ def test_block_size_rule():
                for w in (1, 2, 64) for c in compute.PAIR_SECONDS.values())
 
 
-def test_parallel_matrix_equals_serial_and_cache_resumes(tmp_path, monkeypatch):
-    monkeypatch.setattr(compute, "POOL_MIN_SECONDS", 0.0)  # use the pool even for a small job
+def test_parallel_matrix_equals_serial_and_cache_resumes(tmp_path):
     cs = synthetic_set(7)
     opts = dist.DistanceOptions("closed", cs.options)
     serial = dist.distance_matrix(cs, opts, jobs=1)
     progress = []
     par = dist.distance_matrix(cs, opts, jobs=2, cache=str(tmp_path),
-                               progress=lambda d, t: progress.append((d, t)))
+                               progress=lambda d, t: progress.append((d, t)),
+                               pool_min_seconds=0.0)   # the pool even for a small job
     assert np.array_equal(serial.matrix, par.matrix)
     assert progress[0] == (0, 21) and progress[-1] == (21, 21)
     # a rerun finds every pair in the cache and computes nothing

@@ -22,14 +22,6 @@ KNOWN = {
     # studies that swap an internal of the library for the length of their own run: the
     # variant they try is not an option of the library
     "studies/blend_warp/blend_warp.py": ("bl.smooth_warp", "reparam.align"),
-    "studies/core_variants/core_variants.py": ("setattr(R, k, val)",),
-    # the BVH reader's compiled-parser thresholds and the pool / Dask timing thresholds are
-    # not yet options of their functions
-    "bench/io.py": ("bvh._fast_rows", "bvh.COLD_MIN_BYTES"),
-    "tests/test_fastparse.py": ("'WARM_MIN_VALUES'", "'COLD_MIN_BYTES'", "'_fast_rows'"),
-    "tests/test_distance.py": ("'POOL_MIN_SECONDS'",),
-    "tests/test_route.py": ("'POOL_MIN_SECONDS'",),
-    "tests/test_dask.py": ("'CONNECT_TIMEOUT'",),
 }
 
 

@@ -27,6 +27,8 @@ RATE_FLOOR = 1e-6
 ORBIT_TOL = 1e-3
 #: Fourier modes (amplitude 1/f^3) of the synthetic smooth curves
 MODES = 3
+#: the DP's largest step by default
+D = reparam.AlignOptions().max_step
 
 
 class SmoothCurve:
@@ -191,7 +193,7 @@ def test_move_table(d):
 @settings(deadline=None, max_examples=15)
 @given(seeds, st.integers(2, 80), st.integers(2, 80), dims)
 def test_dp_warp_is_a_warp_and_beats_the_straight_path(seed, mb, mg, n):
-    if max(mb, mg) > reparam.MAX_STEP * min(mb, mg):
+    if max(mb, mg) > D * min(mb, mg):
         with pytest.raises(ValueError):
             reparam.dp_warp(random_q(seed, mb, n), random_q(seed + 1, mg, n))
         return
@@ -201,11 +203,22 @@ def test_dp_warp_is_a_warp_and_beats_the_straight_path(seed, mb, mg, n):
     assert np.all(np.diff(phi) > 0)
     if mb == mg:   # the DP optimum is at least the identity path's exact integral
         s = b @ g.T
-        di, dj, start, ca, cc_, length = _dp.move_table(reparam.MAX_STEP)
+        di, dj, start, ca, cc_, length = _dp.move_table(D)
         w = length * np.repeat(np.sqrt(dj / di) / mb, np.diff(start))
         best, ki, kj = _dp.dp_warp_kernel(s, di, dj, start, ca, cc_, w)
         assert best >= np.trace(s) / mb - 1e-12
         assert ki[0] == kj[0] == 0 and ki[-1] == mb and kj[-1] == mg
+
+
+def test_the_step_limit_is_an_option():
+    """Cell counts 1:3 need steps of 3: refused with max_step = 2, a warp with the default."""
+    b, g = random_q(1, 10, 3), random_q(2, 30, 3)
+    with pytest.raises(ValueError, match="steps up to 2"):
+        reparam.dp_warp(b, g, options=reparam.AlignOptions(max_step=2))
+    phi = reparam.dp_warp(b, g)
+    assert phi.shape == (11,) and np.all(np.diff(phi) > 0)
+    with pytest.raises(TypeError):
+        reparam.AlignOptions(2)                           # keyword-only
 
 
 def test_dp_of_a_curve_with_itself_is_the_identity():
@@ -223,9 +236,9 @@ def test_shared_inner_matrix_gives_the_same_dp(seed, m, n, k):
     pa, pb = reparam.prepare(a, True), reparam.prepare(b, True)
     s = reparam._inner(pa, pb)
     k %= m
-    assert np.array_equal(reparam._dp_on_inner(np.roll(s, -k, axis=1), reparam.MAX_STEP),
+    assert np.array_equal(reparam._dp_on_inner(np.roll(s, -k, axis=1), D),
                           reparam.dp_warp(pa.q, np.roll(pb.q, -k, axis=0)))
-    assert np.array_equal(reparam._dp_on_inner(np.roll(s.T, -k, axis=1), reparam.MAX_STEP),
+    assert np.array_equal(reparam._dp_on_inner(np.roll(s.T, -k, axis=1), D),
                           reparam.dp_warp(pb.q, np.roll(pa.q, -k, axis=0)))
 
 
@@ -467,7 +480,7 @@ def test_open_pair_second_direction_never_below_its_start(seed, m, n):
     pb = reparam.prepare(SmoothCurve(seed + 1, n, False).srv(m))
     if not reparam._precedes(pa, pb):
         pa, pb = pb, pa
-    (f1, u1), (f2, _) = reparam._open_pair(pa, pb, reparam.MAX_STEP, reparam.REFINE_ITERATIONS)
+    (f1, u1), (f2, _) = reparam._open_pair(pa, pb, reparam.AlignOptions())
     start = reparam._cos(pb.q, pa.splines()[0], reparam._inverse_knots(u1), False)
     assert f2 >= start - 1e-12
     assert f2 >= float(sphere.angle_cos(pb.q, pa.q))

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from mocapgeo.body.model import Skeleton
 from mocapgeo.errors import MocapError
 from mocapgeo.io import load
-from mocapgeo.library import compute, dataset, motion_curves
+from mocapgeo.library import dataset, motion_curves
 from mocapgeo.library import distance as dist
 from mocapgeo.library.motion_curves import CurveOptions
 from mocapgeo.manifold.curves import lowpass, resample, srv
@@ -150,14 +150,15 @@ def test_subject16_routes_follow_the_labels():
             assert speed < 0.1, (name, speed)
 
 
-def test_routed_matrix_is_symmetric_and_the_same_for_any_jobs_and_order(monkeypatch):
-    monkeypatch.setattr(compute, "POOL_MIN_SECONDS", 0.0)  # use the pool even for a small job
+def test_routed_matrix_is_symmetric_and_the_same_for_any_jobs_and_order():
     opts = dist.options("shape", 30)
     assert opts.curve.route_weight > 0
     serial = dist.distance_matrix(SAMPLE_FILES, opts, jobs=1)
     m = serial.matrix
     assert np.array_equal(m, m.T) and np.all(np.diag(m) == 0) and np.all(m + np.eye(3) > 0)
-    assert np.array_equal(dist.distance_matrix(SAMPLE_FILES, opts, jobs=2).matrix, m)
+    # the pool even for a small job
+    assert np.array_equal(dist.distance_matrix(SAMPLE_FILES, opts, jobs=2,
+                                               pool_min_seconds=0.0).matrix, m)
     assert np.array_equal(dist.distance_matrix(SAMPLE_FILES[::-1], opts).matrix, m)
 
 

@@ -26,6 +26,7 @@ from mocapgeo.threads import BLAS_THREADS
 #: rough seconds per pair at M = 100 on one core (bench/matrix.py), to decide on a pool
 PAIR_SECONDS = {"l2": 2e-5, "open": 3e-5, "closed": 0.06, "shape": 0.03}
 #: serial work (estimated seconds) below which -j runs in-process: a process pool takes ~0.5 s
+#: (the default of ``pool_min_seconds``)
 POOL_MIN_SECONDS = 2.0
 
 _WORKER: dict = {}
@@ -46,7 +47,9 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts,
                   jobs: int = 1, cache=None,
                   progress: Callable[[int, int], None] | None = None,
                   on_failure: Callable[[int, int, str], None] | None = None,
-                  prepared=None, scheduler: str | None = None) -> np.ndarray:
+                  prepared=None, scheduler: str | None = None, *,
+                  pool_min_seconds: float = POOL_MIN_SECONDS,
+                  connect_timeout: str = dask_backend.CONNECT_TIMEOUT) -> np.ndarray:
     """Distances of ``pairs`` (indices into ``cs``) -> (P,) float64, NaN where a pair failed.
 
     opts: the :class:`mocapgeo.library.distance.DistanceOptions` (its ``metric`` is used).
@@ -57,6 +60,8 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts,
     total) is called as blocks finish; on_failure(i, j, message) for each failed pair.
     scheduler: run the blocks on Dask instead ('local' or tcp://HOST:PORT, see
     :mod:`mocapgeo.library.dask_backend`; ``jobs`` is then the LocalCluster's worker count).
+    pool_min_seconds: estimated serial work (seconds) below which jobs > 1 still runs
+    in-process; connect_timeout: how long to wait for the Dask scheduler (Dask's time syntax).
     """
     canon = np.array([canonical(cs.keys, i, j) for i, j in pairs], dtype=np.intp).reshape(-1, 2)
     values = np.full(len(canon), np.nan)
@@ -76,7 +81,7 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts,
         prepared = metric_data(cs.curves, opts.metric, cs.options.route_weight)
     todo = np.asarray(todo, dtype=np.intp)
     workers = max(1, min(int(jobs), len(todo)))
-    if len(todo) * PAIR_SECONDS[opts.metric] < POOL_MIN_SECONDS:
+    if len(todo) * PAIR_SECONDS[opts.metric] < pool_min_seconds:
         workers = 1  # starting the pool would cost more than it saves
     size = block_size(len(todo), workers, PAIR_SECONDS[opts.metric])
     blocks = [todo[s:s + size] for s in range(0, len(todo), size)]
@@ -99,7 +104,8 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts,
 
     if scheduler is not None:
         dask_backend.run_pairs(prepared, canon[todo], opts.metric, scheduler, jobs=jobs,
-                               on_block=lambda idx, result: finish(todo[idx], result))
+                               on_block=lambda idx, result: finish(todo[idx], result),
+                               connect_timeout=connect_timeout)
         return values
     if workers == 1:
         for rows in blocks:

@@ -1,7 +1,7 @@
 """Distance pairs on a Dask cluster (``--scheduler tcp://HOST:PORT`` or ``local``).
 
     run_pairs(prepared, pairs, metric, scheduler, jobs, on_block)   blocks on the cluster
-    connect(scheduler, jobs) -> context manager yielding a Client
+    connect(scheduler, jobs, timeout) -> context manager yielding a Client
 
 The unit of work is :func:`mocapgeo.library.pairs.pair_block`, the very function of a local run,
 fed the same canonical pairs: the values are the local ones, bit for bit.  The prepared curves
@@ -41,7 +41,8 @@ from mocapgeo.threads import BLAS_THREADS
 PROBE_SECONDS = 0.5
 #: most pairs sent to the probe task (it rarely gets through more in PROBE_SECONDS)
 PROBE_MAX_PAIRS = 4096
-#: how long to wait for the scheduler to answer (Dask's time syntax)
+#: how long to wait for the scheduler to answer (Dask's time syntax; the default of
+#: ``connect_timeout``)
 CONNECT_TIMEOUT = "10s"
 #: how long to wait for a first worker on a remote cluster (seconds)
 WORKER_TIMEOUT = 60.0
@@ -77,8 +78,10 @@ def _import_distributed():
 
 
 @contextlib.contextmanager
-def connect(scheduler: str, jobs: int = 1):
+def connect(scheduler: str, jobs: int = 1, *, timeout: str = CONNECT_TIMEOUT):
     """A Client of the scheduler at ``scheduler``, or of a new LocalCluster when 'local'.
+
+    timeout: how long to wait for the scheduler to answer (Dask's time syntax, e.g. '10s').
 
     local: ``jobs`` worker processes of one thread each, on 127.0.0.1, no dashboard; it is shut
     down on exit.  A remote cluster must have at least one worker within WORKER_TIMEOUT.  The
@@ -100,7 +103,7 @@ def connect(scheduler: str, jobs: int = 1):
             address = scheduler
         try:
             client = stack.enter_context(distributed.Client(
-                address, timeout=CONNECT_TIMEOUT, set_as_default=False))
+                address, timeout=timeout, set_as_default=False))
         except (OSError, TimeoutError, ValueError) as e:
             raise MocapError(f"cannot reach the Dask scheduler at {address}: "
                              f"{e or type(e).__name__}") from None
@@ -187,14 +190,15 @@ def _probe_task(shipment: Shipment, pairs: np.ndarray, metric: str):
 
 def run_pairs(prepared, pairs: np.ndarray, metric: str, scheduler: str, jobs: int = 1,
               on_block: OnBlock | None = None, block: int | None = None,
-              client=None) -> np.ndarray:
+              client=None, *, connect_timeout: str = CONNECT_TIMEOUT) -> np.ndarray:
     """Distances of ``pairs`` (P, 2) (indices into ``prepared``, canonical order) on Dask.
 
     prepared: from :func:`mocapgeo.library.dataset.metric_data`; scheduler: 'local' (a LocalCluster
     of ``jobs`` workers) or an address; on_block(rows, (values, failures)) is called in this
     process as each block completes, rows (B,) indexing ``pairs``, failures [(row in block,
     message)] as from pair_block.  block: pairs per block (skips the probe), default by the
-    rule.  client: an existing distributed Client to use instead of ``scheduler``.
+    rule.  client: an existing distributed Client to use instead of ``scheduler``;
+    connect_timeout: for :func:`connect`.
     Returns (P,) float64 distances, NaN where a pair failed.
     """
     pairs = np.asarray(pairs, dtype=np.intp).reshape(-1, 2)
@@ -208,7 +212,7 @@ def run_pairs(prepared, pairs: np.ndarray, metric: str, scheduler: str, jobs: in
             on_block(rows, result)
 
     if client is None:
-        with connect(scheduler, jobs) as c:
+        with connect(scheduler, jobs, timeout=connect_timeout) as c:
             _run(c, prepared, pairs, metric, deliver, block)
     else:
         _run(client, prepared, pairs, metric, deliver, block)

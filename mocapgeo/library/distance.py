@@ -36,7 +36,8 @@ import numpy as np
 
 from mocapgeo.body.model import Motion
 from mocapgeo.errors import MocapError
-from mocapgeo.library.compute import compute_pairs
+from mocapgeo.library.compute import POOL_MIN_SECONDS, compute_pairs
+from mocapgeo.library.dask_backend import CONNECT_TIMEOUT
 from mocapgeo.library.dataset import CurveSet, MixedLayouts, rig_free
 from mocapgeo.library.motion_curves import (
     DEFAULT_CHANNELS,
@@ -132,7 +133,9 @@ def distance_matrix(inputs, opts: DistanceOptions | None = None, jobs: int = 1, 
                     progress: Callable[[int, int], None] | None = None,
                     on_failure: Callable[[str], None] | None = None,
                     asf: str | None = None, on_error: Callable[[MocapError], None] | None = None,
-                    scheduler: str | None = None):
+                    scheduler: str | None = None, *,
+                    pool_min_seconds: float = POOL_MIN_SECONDS,
+                    connect_timeout: str = CONNECT_TIMEOUT):
     """The matrix of all pairs of ``inputs``: a :class:`mocapgeo.io.matrix.DistanceMatrix`.
 
     inputs: motion paths (.amc/.bvh; sorted here by name), .npz indexes, or a CurveSet;
@@ -141,7 +144,8 @@ def distance_matrix(inputs, opts: DistanceOptions | None = None, jobs: int = 1, 
     progress(done, total); on_failure(message) per failed pair (then MocapError is raised at
     the end, naming how many failed: never a NaN in the matrix); asf: skeleton for AMC files;
     on_error(MocapError) per unreadable file (it is left out), else the first error raises.
-    scheduler: a Dask scheduler address or 'local' (see :func:`compute_pairs`).
+    scheduler: a Dask scheduler address or 'local'; pool_min_seconds, connect_timeout: when a
+    process pool pays and how long to wait for a scheduler (see :func:`compute_pairs`).
     """
     from mocapgeo import __version__
     from mocapgeo.io.matrix import DistanceMatrix
@@ -156,7 +160,8 @@ def distance_matrix(inputs, opts: DistanceOptions | None = None, jobs: int = 1, 
     failures = _Failures(on_failure)
     values = compute_pairs(cs, list(zip(iu, ju)), opts, jobs=jobs, cache=cache,
                            progress=progress, on_failure=_pair_failure_reporter(cs, failures),
-                           prepared=prepared, scheduler=scheduler)
+                           prepared=prepared, scheduler=scheduler,
+                           pool_min_seconds=pool_min_seconds, connect_timeout=connect_timeout)
     if failures:
         raise MocapError(f"{len(failures)} of {len(values)} pairs failed; no matrix written")
     m = np.zeros((n, n))

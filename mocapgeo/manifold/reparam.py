@@ -16,13 +16,13 @@ t -> shift + phi(t) (mod 1), shift in periods.
 
 Alignment of g to b: a dynamic programme over warps (``_dp``, numba) on the inner-product
 matrix S = b g^T, then a refinement of the warp's knots on the exact aligned inner product
-(Gauss-Newton on the curves blurred by REFINE_SMOOTHING cells, then on the curves themselves,
-alternated with knot-by-knot cell searches).  The spline also makes that objective smooth
+(Gauss-Newton on the curves blurred by a few cells, then on the curves themselves, alternated
+with knot-by-knot cell searches).  The spline also makes that objective smooth
 in the knots (no kinks at cell boundaries).  Closed curves: all M integer start points are
-scored at once by FFT cross-correlation, the best START_CANDIDATES peaks are aligned by DP,
-those within START_MARGIN of the best DP cosine are refined on the blurred curves, and the
-best REFINED_STARTS of them on the curves, with the start point free (which settles
-fractional shifts).
+scored at once by FFT cross-correlation, the best few peaks are aligned by DP, those near the
+best DP cosine are refined on the blurred curves, and the best of them on the curves, with the
+start point free (which settles fractional shifts).  How many, how near and how long:
+:class:`AlignOptions`.
 
 Distances are made exactly symmetric by aligning both ways and keeping the smaller value:
 closed curves both ways in full (the two directions share the matrix S, transposed); open
@@ -44,43 +44,74 @@ from mocapgeo.manifold import closed as closed_curves
 from mocapgeo.manifold import curves, sphere
 from mocapgeo.manifold.geodesic import path_straighten
 
-#: largest step (cells) of a DP move; moves are (di, dj) with 1 <= di, dj <= D, coprime
-MAX_STEP = 6
-#: how many start-point peaks of the FFT correlation are aligned by the warp DP (+ blurred
-#: refinement) ...
-START_CANDIDATES = 5
-#: ... those whose DP warp's cosine is within this of the best get the blurred refinement
-#: (docs/results/reparam.md) ...
-START_MARGIN = 0.03
-#: ... and the best this many of those the full refinement on the curves themselves
-REFINED_STARTS = 3
-#: ... if their cosine after the blurred stage is within this of the best one's
-REFINE_MARGIN = 0.05
-#: Gauss-Newton iterations per run of the knot refinement after the DP (0 switches it off)
-REFINE_ITERATIONS = 30
-#: refinement stops when an iteration gains less than this fraction of 1 - cos(distance)
-REFINE_TOL = 1e-4
-#: ... on the blurred curves
-BLUR_TOL = 1e-4
-#: ... or when even this fraction of the Gauss-Newton step does not raise it
-REFINE_MIN_SCALE = 1.0 / 32.0
-#: ... and grows after an accepted step up to this multiple of the Gauss-Newton step
-REFINE_MAX_SCALE = 4.0
-#: largest knot move of one refinement step (cells of g)
-REFINE_MAX_MOVE = 0.5
-#: passes of the knot-by-knot cell search alternated with the Gauss-Newton refinement
-REFINE_SWEEPS = 3
-#: open pairs (``_open_pair``): the first direction's blurred-stage tolerance and sweeps are
-#: looser than a closed curve's, the second direction (from the first one's inverse warp, with
-#: INVERSE_SWEEPS) makes up for it (docs/results/reparam.md)
-OPEN_BLUR_TOL = 1e-3
-OPEN_SWEEPS = 2
-INVERSE_SWEEPS = 1
-#: ... which tries the cells up to this many away from each knot's own
-SWEEP_REACH = 2
-#: width (cells, Gaussian sigma) of the blur of both curves for the first stage of the
-#: refinement: on rough motion curves it escapes cell-scale local optima
-REFINE_SMOOTHING = 1.0
+
+@dataclass(frozen=True, kw_only=True)
+class AlignOptions:
+    """How hard the elastic alignment searches (docs/results/reparam.md for the choices).
+
+    Parameters
+    ----------
+    max_step : int
+        Largest step of a DP move, in cells: moves are (di, dj) with 1 <= di, dj <= max_step,
+        coprime, so the two curves' cell counts may differ by this factor at most.
+    start_candidates : int
+        Closed curves: how many start-point peaks of the FFT correlation get the warp DP.
+    start_margin : float
+        ... of those, the ones whose DP cosine is within this of the best get the blurred
+        refinement (a difference of cosines, dimensionless) ...
+    refined_starts : int
+        ... and at most this many of the best of those the refinement on the curves themselves
+    refine_margin : float
+        ... if their cosine after the blurred stage is within this of the best one's.
+    refine_iterations : int
+        Gauss-Newton iterations per run of the knot refinement after the DP (0: no refinement).
+    refine_tol : float
+        The refinement stops when an iteration gains less than this fraction of 1 - cos ...
+    blur_tol : float
+        ... on the blurred curves, this fraction ...
+    refine_min_scale : float
+        ... or when even this fraction of the Gauss-Newton step does not raise the cosine.
+    refine_max_scale : float
+        An accepted step grows up to this multiple of the Gauss-Newton step.
+    refine_max_move : float
+        Largest knot move of one refinement step, in cells of the aligned curve.
+    refine_sweeps : int
+        Passes of the knot-by-knot cell search alternated with the Gauss-Newton refinement.
+    sweep_reach : int
+        A sweep tries the cells up to this many away from each knot's own.
+    open_blur_tol : float
+        Open pairs: the first direction's blurred-stage tolerance (for ``blur_tol``) ...
+    open_sweeps : int
+        ... and sweeps (for ``refine_sweeps``), looser than a closed curve's; ...
+    inverse_sweeps : int
+        ... the second direction, refined from the inverse of the first one's warp, makes up
+        for it with this many sweeps.
+    refine_smoothing : float
+        Width (Gaussian sigma, in cells) of the blur of both curves for the first stage of the
+        refinement: on rough motion curves it escapes cell-scale local optima.  Applied by
+        :func:`prepare`: a :class:`Prepared` curve carries the blur it was made with.
+    """
+
+    max_step: int = 6
+    start_candidates: int = 5
+    start_margin: float = 0.03
+    refined_starts: int = 3
+    refine_margin: float = 0.05
+    refine_iterations: int = 30
+    refine_tol: float = 1e-4
+    blur_tol: float = 1e-4
+    refine_min_scale: float = 1.0 / 32.0
+    refine_max_scale: float = 4.0
+    refine_max_move: float = 0.5
+    refine_sweeps: int = 3
+    sweep_reach: int = 2
+    open_blur_tol: float = 1e-3
+    open_sweeps: int = 2
+    inverse_sweeps: int = 1
+    refine_smoothing: float = 1.0
+
+
+#: (numerical guards, not settings: below them a result is wrong, not worse)
 #: curves with fewer cells get their spline from scipy (the not-a-knot rows coincide at M = 2)
 SPLINE_SOLVE_MIN = 4
 #: knots closer than this (in cells) to a cell boundary are snapped onto it
@@ -235,19 +266,20 @@ def shift(q: np.ndarray, s: float) -> np.ndarray:
 
 # -- dynamic programming ---------------------------------------------------------------------
 
-def dp_warp(b: np.ndarray, g: np.ndarray, max_step: int = MAX_STEP) -> np.ndarray:
+def dp_warp(b: np.ndarray, g: np.ndarray, *, options: AlignOptions = AlignOptions()
+            ) -> np.ndarray:
     """Warp phi (Mb+1,) maximizing the exact <b, (g o phi) sqrt(phi')> over DP paths.
 
-    b: (Mb, n), g: (Mg, n) SRVs (any norm); moves have slopes dj/di with 1 <= di, dj <= max_step
-    coprime, so Mg/Mb must lie in [1/max_step, max_step].  phi is piecewise linear through the
-    path's nodes, sampled at i/Mb.
+    b: (Mb, n), g: (Mg, n) SRVs (any norm); moves have slopes dj/di with 1 <= di, dj <= D =
+    ``options.max_step`` coprime, so Mg/Mb must lie in [1/D, D].  phi is piecewise linear
+    through the path's nodes, sampled at i/Mb.
     """
     from mocapgeo.manifold import _dp
 
     b = np.asarray(b, dtype=np.float64)
     g = np.asarray(g, dtype=np.float64)
     return _dp_on_inner(_dp.inner_matrix(np.ascontiguousarray(b), np.ascontiguousarray(g.T)),
-                        max_step)
+                        options.max_step)
 
 
 def _dp_on_inner(s: np.ndarray, max_step: int) -> np.ndarray:
@@ -282,31 +314,31 @@ def _path_warp(ki: np.ndarray, kj: np.ndarray, mb: int, mg: int) -> np.ndarray:
 
 # -- refinement of the knots -----------------------------------------------------------------
 
-def refine_knots(b: np.ndarray, g: np.ndarray, u: np.ndarray, periodic: bool,
-                 iterations: int = REFINE_ITERATIONS, sweeps: int | None = None,
-                 tol: float = REFINE_TOL) -> tuple[np.ndarray, float]:
+def refine_knots(b: np.ndarray, g: np.ndarray, u: np.ndarray, periodic: bool, *,
+                 options: AlignOptions = AlignOptions()) -> tuple[np.ndarray, float]:
     """Knots u (K+1,) (cells of g (M, n)) improved to raise cos(d(b, warped g)) for unit b (K, n).
 
-    Gauss-Newton ascent with step halving, alternated with `sweeps` knot-by-knot cell searches
-    (default REFINE_SWEEPS), stopping when a step gains less than tol (1 - cos) (``_dp.refine``):
-    never worse than the start.  Returns (knots, cos).  Periodic knots may sit anywhere on the
-    line (start point free).
+    Gauss-Newton ascent with step halving, alternated with ``options.refine_sweeps``
+    knot-by-knot cell searches, stopping when a step gains less than ``options.refine_tol``
+    of 1 - cos (``_dp.refine``): never worse than the start.  Returns (knots, cos).  Periodic
+    knots may sit anywhere on the line (start point free).
     """
-    return _refine(b, _spline(np.asarray(g, dtype=np.float64), periodic), u, periodic,
-                   iterations, sweeps, tol)
+    return _refine(b, _spline(np.asarray(g, dtype=np.float64), periodic), u, periodic, options,
+                   options.refine_sweeps)
 
 
-def _refine(b: np.ndarray, spline: tuple, u: np.ndarray, periodic: bool, iterations: int,
-            sweeps: int | None, tol: float = REFINE_TOL) -> tuple[np.ndarray, float]:
-    """:func:`refine_knots` on g's :func:`_spline` data."""
+def _refine(b: np.ndarray, spline: tuple, u: np.ndarray, periodic: bool, options: AlignOptions,
+            sweeps: int, tol: float | None = None) -> tuple[np.ndarray, float]:
+    """:func:`refine_knots` on g's :func:`_spline` data, with `sweeps` sweeps and tol (default
+    ``options.refine_tol``)."""
     from mocapgeo.manifold import _dp
 
     w, cum, d = spline
     return _dp.refine(np.ascontiguousarray(b), w, cum, d, np.asarray(u, dtype=np.float64),
-                      periodic, iterations, tol, REFINE_MAX_MOVE, MIN_SEGMENT,
-                      REFINE_MIN_SCALE, REFINE_MAX_SCALE,
-                      REFINE_SWEEPS if sweeps is None else sweeps,
-                      SWEEP_REACH)
+                      periodic, options.refine_iterations,
+                      options.refine_tol if tol is None else tol, options.refine_max_move,
+                      MIN_SEGMENT, options.refine_min_scale, options.refine_max_scale, sweeps,
+                      options.sweep_reach)
 
 
 def warp_cos(b: np.ndarray, g: np.ndarray, u: np.ndarray, periodic: bool) -> float:
@@ -330,7 +362,7 @@ def _cos(b: np.ndarray, spline: tuple, u: np.ndarray, periodic: bool) -> float:
 class Prepared:
     """Per-curve data reused by every pair: unit SRV q (M, n) (projected onto C^c when closed),
     for closed curves its real FFT along time (M//2+1, n), the unit SRV of the curve
-    blurred by REFINE_SMOOTHING cells (M, n), and the spline :func:`_tangents` (M+1, n) of
+    blurred by ``AlignOptions.refine_smoothing`` cells (M, n), and the spline :func:`_tangents` (M+1, n) of
     both (computed when not given).  Plain arrays: picklable, no global state."""
 
     q: np.ndarray
@@ -378,8 +410,10 @@ class Alignment:
     distance: float
 
 
-def prepare(q: np.ndarray, closed: bool = False) -> Prepared:
-    """Per-curve data of q (M, n) for :func:`pair_distance`, computed once per curve."""
+def prepare(q: np.ndarray, closed: bool = False, *, options: AlignOptions = AlignOptions()
+            ) -> Prepared:
+    """Per-curve data of q (M, n) for :func:`pair_distance`, computed once per curve (the blur
+    of ``options.refine_smoothing`` cells)."""
     q = np.asarray(q, dtype=np.float64)
     if q.ndim != 2 or q.shape[0] < 2:
         raise ValueError(f"an SRV is (M, n) with M >= 2, got shape {q.shape}")
@@ -387,7 +421,7 @@ def prepare(q: np.ndarray, closed: bool = False) -> Prepared:
     q = np.ascontiguousarray(q)
     q.setflags(write=False)
     spectrum = scipy.fft.rfft(q, axis=0) if closed else None
-    return Prepared(q, closed, spectrum, _blurred(q, REFINE_SMOOTHING, closed))
+    return Prepared(q, closed, spectrum, _blurred(q, options.refine_smoothing, closed))
 
 
 def _blurred(q: np.ndarray, sigma: float, closed: bool) -> np.ndarray:
@@ -452,14 +486,14 @@ def _inner(pb: Prepared, pg: Prepared) -> np.ndarray:
     return _dp.inner_matrix(np.ascontiguousarray(pb.q), np.ascontiguousarray(pg.q.T))
 
 
-def _dp_knots(pb: Prepared, pg: Prepared, s: np.ndarray, max_step: int, candidates: int
+def _dp_knots(pb: Prepared, pg: Prepared, s: np.ndarray, options: AlignOptions
               ) -> list[np.ndarray]:
     """Knots (M+1,) in cells of g of the DP warp from each start shift (closed: the best
     correlation peaks; open: 0); s = b g^T (M, M).  g started at shift k has the inner matrix
     of s's columns rolled by k (bit for bit what :func:`dp_warp` would compute)."""
     m = pg.q.shape[0]
-    return [int(k) + _dp_on_inner(np.roll(s, -int(k), axis=1), max_step) * m
-            for k in _starts(pb, pg, candidates)]
+    return [int(k) + _dp_on_inner(np.roll(s, -int(k), axis=1), options.max_step) * m
+            for k in _starts(pb, pg, options.start_candidates)]
 
 
 def _promising(staged: list, margin: float) -> list:
@@ -468,38 +502,42 @@ def _promising(staged: list, margin: float) -> list:
     return [t for t in staged if t[0] >= top - margin]
 
 
-def _blur_stage(pb: Prepared, splines: tuple[tuple, tuple], u: np.ndarray, refine: int,
-                tol: float) -> np.ndarray:
+def _blur_stage(pb: Prepared, splines: tuple[tuple, tuple], u: np.ndarray,
+                options: AlignOptions, tol: float) -> np.ndarray:
     """Knots u refined on the blurred curves (Gauss-Newton only, to tol); splines: g's
     (:meth:`Prepared.splines`)."""
-    return _refine(pb.smooth, splines[1], u, pb.closed, refine, 0, tol)[0]
+    return _refine(pb.smooth, splines[1], u, pb.closed, options, 0, tol)[0]
 
 
-def _search(pb: Prepared, pg: Prepared, starts: list[np.ndarray], refine: int,
-            blur_tol: float = BLUR_TOL, sweeps: int = REFINE_SWEEPS
+def _search(pb: Prepared, pg: Prepared, starts: list[np.ndarray], options: AlignOptions,
+            blur_tol: float | None = None, sweeps: int | None = None
             ) -> tuple[float, np.ndarray]:
     """(cos, knots (M+1,) in cells of g) of the best alignment of g onto b found from the
     DP knots `starts`, or of none (the identity) if that is better.  cos is the cosine of
-    b and g's spline resampled at the knots and made unit (not projected)."""
+    b and g's spline resampled at the knots and made unit (not projected).  blur_tol and
+    sweeps: for ``options.blur_tol`` and ``options.refine_sweeps``."""
     b, closed = pb.q, pb.closed
     splines = pg.splines()
-    if not refine:
+    blur_tol = options.blur_tol if blur_tol is None else blur_tol
+    sweeps = options.refine_sweeps if sweeps is None else sweeps
+    if not options.refine_iterations:
         done = [(_cos(b, splines[0], u, closed), u) for u in starts]
     elif len(starts) == 1:                                # nothing to rank
-        u, f = _refine(b, splines[0], _blur_stage(pb, splines, starts[0], refine, blur_tol),
-                       closed, refine, sweeps)
+        u, f = _refine(b, splines[0], _blur_stage(pb, splines, starts[0], options, blur_tol),
+                       closed, options, sweeps)
         done = [(f, u)]
     else:
         # first on the blurred curves (a smoother landscape), from the promising DP warps only
-        dps = _promising([(_cos(b, splines[0], u, closed), u) for u in starts], START_MARGIN)
+        dps = _promising([(_cos(b, splines[0], u, closed), u) for u in starts],
+                         options.start_margin)
         staged = [(_cos(b, splines[0], v, closed), v)
-                  for v in (_blur_stage(pb, splines, u, refine, blur_tol) for _, u in dps)]
+                  for v in (_blur_stage(pb, splines, u, options, blur_tol) for _, u in dps)]
         staged.sort(key=lambda t: -t[0])
         done = []
         for i, (f, u) in enumerate(staged):
             # then on the curves, with the sweeps: the best few, if near the best
-            if i < REFINED_STARTS and f >= staged[0][0] - REFINE_MARGIN:
-                u, f = _refine(b, splines[0], u, closed, refine, sweeps)
+            if i < options.refined_starts and f >= staged[0][0] - options.refine_margin:
+                u, f = _refine(b, splines[0], u, closed, options, sweeps)
             done.append((f, u))
     best = (float(sphere.angle_cos(b, pg.q)), np.arange(pg.q.shape[0] + 1, dtype=np.float64))
     for f, u in done:
@@ -515,23 +553,23 @@ def _starts(pb: Prepared, pg: Prepared, candidates: int) -> np.ndarray:
     return _start_candidates(pb, pg, candidates)
 
 
-def _align(pb: Prepared, pg: Prepared, max_step: int, candidates: int, refine: int,
-           inner: np.ndarray | None = None) -> Alignment:
+def _align(pb: Prepared, pg: Prepared, options: AlignOptions, inner: np.ndarray | None = None
+           ) -> Alignment:
     """g aligned to b; inner: S = b g^T (M, M) if already computed (bit for bit the same)."""
     _check_pair(pb, pg)
     s = _inner(pb, pg) if inner is None else inner
-    return _finish(pb.q, pg, *_search(pb, pg, _dp_knots(pb, pg, s, max_step, candidates),
-                                      refine))
+    return _finish(pb.q, pg, *_search(pb, pg, _dp_knots(pb, pg, s, options), options))
 
 
-def align(b: np.ndarray, g: np.ndarray, closed: bool = False, max_step: int = MAX_STEP,
-          candidates: int = START_CANDIDATES, refine: int = REFINE_ITERATIONS) -> Alignment:
+def align(b: np.ndarray, g: np.ndarray, closed: bool = False, *,
+          options: AlignOptions = AlignOptions()) -> Alignment:
     """Best reparametrization of g (M, n) onto b (M, n): warp (open) or shift + warp (closed).
 
     b and g are SRVs of any norm (normalized, and projected onto C^c when closed, first).
     Not symmetric: use :func:`distance` for a distance.
     """
-    return _align(prepare(b, closed), prepare(g, closed), max_step, candidates, refine)
+    return _align(prepare(b, closed, options=options), prepare(g, closed, options=options),
+                  options)
 
 
 def _geodesic_length(b: np.ndarray, q: np.ndarray, closed: bool) -> float:
@@ -549,24 +587,26 @@ def _inverse_knots(u: np.ndarray) -> np.ndarray:
     return np.interp(np.arange(len(u), dtype=np.float64), u, np.arange(len(u), dtype=np.float64))
 
 
-def _open_pair(pa: Prepared, pb: Prepared, max_step: int, refine: int
+def _open_pair(pa: Prepared, pb: Prepared, options: AlignOptions
                ) -> tuple[tuple[float, np.ndarray], tuple[float, np.ndarray]]:
     """The two alignments of open curves pa, pb (canonical order, :func:`_precedes`):
     ((cos, knots) of pb onto pa, (cos, knots) of pa onto pb).
 
-    pb is aligned to pa (DP, blurred stage, refinement with OPEN_SWEEPS sweeps); pa to pb
-    starts from the inverse of that warp, the same optimum of the continuous problem, and is
-    refined on the other discretization (knots at the cells of pb) with INVERSE_SWEEPS sweeps.
+    pb is aligned to pa (DP, blurred stage to ``open_blur_tol``, refinement with
+    ``open_sweeps`` sweeps); pa to pb starts from the inverse of that warp, the same optimum of
+    the continuous problem, and is refined on the other discretization (knots at the cells of
+    pb) with ``inverse_sweeps`` sweeps (:class:`AlignOptions`).
     The two discretizations end in different local optima often enough (up to 0.03 rad apart
     on subject-16 takes) that the smaller distance is the better estimate.  The DP runs once:
     the other way's path would be its transpose (:func:`_dp_path`).
     """
     m = pa.q.shape[0]
-    ki, kj = _dp_path(_inner(pa, pb), max_step)
-    first = _search(pa, pb, [_path_warp(ki, kj, m, m) * m], refine, OPEN_BLUR_TOL, OPEN_SWEEPS)
+    ki, kj = _dp_path(_inner(pa, pb), options.max_step)
+    first = _search(pa, pb, [_path_warp(ki, kj, m, m) * m], options, options.open_blur_tol,
+                    options.open_sweeps)
     u = _inverse_knots(first[1])
-    if refine:
-        u, f = _refine(pb.q, pa.splines()[0], u, False, refine, INVERSE_SWEEPS)
+    if options.refine_iterations:
+        u, f = _refine(pb.q, pa.splines()[0], u, False, options, options.inverse_sweeps)
     else:
         f = _cos(pb.q, pa.splines()[0], u, False)
     unaligned = float(sphere.angle_cos(pb.q, pa.q))
@@ -574,9 +614,8 @@ def _open_pair(pa: Prepared, pb: Prepared, max_step: int, refine: int
     return first, second
 
 
-def pair_distance(pa: Prepared, pb: Prepared, geodesic: bool = False,
-                  max_step: int = MAX_STEP, candidates: int = START_CANDIDATES,
-                  refine: int = REFINE_ITERATIONS) -> float:
+def pair_distance(pa: Prepared, pb: Prepared, *, geodesic: bool = False,
+                  options: AlignOptions = AlignOptions()) -> float:
     """Motion-space distance (radians) of two prepared curves; d(a, b) == d(b, a) exactly.
 
     Aligns b to a and a to b and keeps the smaller arc distance (both are achieved distances
@@ -590,15 +629,15 @@ def pair_distance(pa: Prepared, pb: Prepared, geodesic: bool = False,
     if not pa.closed:
         if not _precedes(pa, pb):
             pa, pb = pb, pa
-        (f1, u1), (f2, u2) = _open_pair(pa, pb, max_step, refine)
+        (f1, u1), (f2, u2) = _open_pair(pa, pb, options)
         if not geodesic:
             return float(np.arccos(np.clip(max(f1, f2), -1.0, 1.0)))
         if f1 >= f2:
             return _geodesic_length(pa.q, _finish(pa.q, pb, f1, u1).q, False)
         return _geodesic_length(pb.q, _finish(pb.q, pa, f2, u2).q, False)
     s = _inner(pa, pb)                                    # S^T is the other way's, exactly
-    ab = _align(pa, pb, max_step, candidates, refine, s)
-    ba = _align(pb, pa, max_step, candidates, refine, s.T)
+    ab = _align(pa, pb, options, s)
+    ba = _align(pb, pa, options, s.T)
     if not geodesic:
         return min(ab.distance, ba.distance)
     if ab.distance < ba.distance:
@@ -608,7 +647,8 @@ def pair_distance(pa: Prepared, pb: Prepared, geodesic: bool = False,
     return min(_geodesic_length(pa.q, ab.q, True), _geodesic_length(pb.q, ba.q, True))
 
 
-def distance(a: np.ndarray, b: np.ndarray, closed: bool = False, geodesic: bool = False,
-             **options) -> float:
+def distance(a: np.ndarray, b: np.ndarray, closed: bool = False, *, geodesic: bool = False,
+             options: AlignOptions = AlignOptions()) -> float:
     """Motion-space distance of SRVs a and b (M, n); see :func:`pair_distance`."""
-    return pair_distance(prepare(a, closed), prepare(b, closed), geodesic=geodesic, **options)
+    return pair_distance(prepare(a, closed, options=options), prepare(b, closed, options=options),
+                         geodesic=geodesic, options=options)

@@ -42,21 +42,23 @@ def main() -> int:
     used = sorted(set(np.ravel(pairs)))
     qs = dict(zip(used, core.take_curves([names[i] for i in used], M)))
 
+    opt = R.AlignOptions()
+
     def blurred(pb, pg, s):
         splines = pg.splines()
         cos = lambda u: R._cos(pb.q, splines[0], u, pb.closed)
-        dps = [(cos(u), u) for u in R._dp_knots(pb, pg, s, R.MAX_STEP, R.START_CANDIDATES)]
+        dps = [(cos(u), u) for u in R._dp_knots(pb, pg, s, opt)]
         staged = [(cos(v), v) for v in (
-            R._blur_stage(pb, splines, u, R.REFINE_ITERATIONS, R.BLUR_TOL)
-            for _, u in R._promising(dps, R.START_MARGIN))]
+            R._blur_stage(pb, splines, u, opt, opt.blur_tol)
+            for _, u in R._promising(dps, opt.start_margin))]
         return sorted(staged, key=lambda t: -t[0]), splines
 
     def full(pb, pg, staged, splines):
         # as reparam._search after its blurred stage, and never worse than no alignment
         done = [(float(R.sphere.angle_cos(pb.q, pg.q)), np.arange(pg.q.shape[0] + 1.0))]
         for i, (f, u) in enumerate(staged):
-            if i < R.REFINED_STARTS and f >= staged[0][0] - R.REFINE_MARGIN:
-                u, f = R._refine(pb.q, splines[0], u, pb.closed, R.REFINE_ITERATIONS, None)
+            if i < opt.refined_starts and f >= staged[0][0] - opt.refine_margin:
+                u, f = R._refine(pb.q, splines[0], u, pb.closed, opt, opt.refine_sweeps)
             done.append((f, u))
         f, u = max(done, key=lambda t: t[0])
         return R._finish(pb.q, pg, f, u).distance

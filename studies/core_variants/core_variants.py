@@ -1,12 +1,12 @@
-"""Time and quality of variants of the elastic alignment's constants on subject-16 pairs.
+"""Time and quality of variants of the elastic alignment's settings on subject-16 pairs.
 
-Each variant sets module constants of mocapgeo.manifold.reparam (and "refine", the iteration
-count); all variants run alternately on the same pairs (CPU time, best of 2), and each is
-compared with the first one: mean / max / min change of the symmetric distance and how many
-pairs rose by more than 1e-3.  Used for the speed/quality choices in docs/geometry.md.
+Each variant is a set of :class:`mocapgeo.manifold.reparam.AlignOptions` fields; all variants
+run alternately on the same pairs (CPU time, best of 2), and each is compared with the first
+one: mean / max / min change of the symmetric distance and how many pairs rose by more than
+1e-3.  Used for the speed/quality choices in docs/geometry.md.
 
     .venv/bin/python studies/core_variants/core_variants.py \\
-        '[["default", {}], ["sweeps1", {"REFINE_SWEEPS": 1}]]'
+        '[["default", {}], ["sweeps1", {"refine_sweeps": 1}]]'
 """
 
 from __future__ import annotations
@@ -35,29 +35,24 @@ def main() -> int:
 
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("variants", help='JSON list of [name, {CONSTANT: value, ...}] pairs')
-    variants = json.loads(parser.parse_args().variants)
+    parser.add_argument("variants", help='JSON list of [name, {field: value, ...}] pairs')
+    variants = [(name, R.AlignOptions(**cfg))
+                for name, cfg in json.loads(parser.parse_args().variants)]
     names = sorted(f[:-4] for f in os.listdir(core.SUBJECT16) if f.endswith(".amc"))
     rng = np.random.default_rng(SEED)
     pairs = [tuple(rng.choice(len(names), 2, replace=False)) for _ in range(PAIRS)]
     used = sorted(set(np.ravel(pairs)))
     qs = dict(zip(used, core.take_curves([names[i] for i in used], M)))
-    base = {k: getattr(R, k) for _, cfg in variants for k in cfg if k != "refine"}
     for closed in (False, True):
         dist = np.zeros((len(variants), PAIRS))
         cpu = np.full((len(variants), PAIRS), np.inf)
         for p, (i, j) in enumerate(pairs):
             for _ in range(2):
-                for v, (_, cfg) in enumerate(variants):
-                    for k, val in base.items():
-                        setattr(R, k, val)
-                    for k, val in cfg.items():
-                        if k != "refine":
-                            setattr(R, k, val)
-                    pa, pb = R.prepare(qs[i], closed), R.prepare(qs[j], closed)
+                for v, (_, options) in enumerate(variants):
+                    pa = R.prepare(qs[i], closed, options=options)
+                    pb = R.prepare(qs[j], closed, options=options)
                     t0 = time.process_time()
-                    dist[v, p] = R.pair_distance(pa, pb, refine=cfg.get("refine",
-                                                                         R.REFINE_ITERATIONS))
+                    dist[v, p] = R.pair_distance(pa, pb, options=options)
                     cpu[v, p] = min(cpu[v, p], time.process_time() - t0)
         for v, (name, _) in enumerate(variants):
             dd = dist[v] - dist[0]
