@@ -6,10 +6,11 @@ same inputs (this tree's ``data/samples``, and CMU subject 16 when the shared da
 each from its own output folder under ``build/compare/``, with ``PYTHONPATH`` set to that
 checkout.  Compared: every file written, and each command's stdout, stderr and exit status.
 An ``.npz`` index is compared by its arrays (name, dtype, shape, bytes), since the zip format
-stamps each member with the time it was written.
+stamps each member with the time it was written; stderr without its timings ("in 1.5 s") and
+the first-run compile notice, which vary from run to run.
 
-Prints one line per case: ``same`` or the first differing file (and its first differing
-line); exits 0 when everything is the same, 1 otherwise.
+Prints one line per case: ``same`` or the differing files (and the first differing line of
+the first); exits 0 when everything is the same, 1 otherwise.
 
     .venv/bin/python bench/compare_outputs.py [--ref REV] [--no-shared] [--jobs 2] [--keep]
 """
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -29,6 +31,9 @@ from _paths import ROOT, SAMPLES, SUBJECT16
 
 BUILD = ROOT / "build"
 LABELS = ROOT / "data" / "labels" / "subject16.tsv"
+#: what varies in stderr from run to run: a duration, and the first run's compile notice
+TIMING = re.compile(rb"\bin \d+(?:\.\d+)? s\b")
+COMPILING = re.compile(rb"^mocapgeo: compiling kernels.*\n", re.MULTILINE)
 
 
 def sample_cases() -> list[tuple[str, list[str]]]:
@@ -124,22 +129,32 @@ def _first_line(a: bytes, b: bytes) -> str:
     return f"{len(la)} vs {len(lb)} lines"
 
 
+def _stderr(text: bytes) -> bytes:
+    return TIMING.sub(b"in N s", COMPILING.sub(b"", text))
+
+
 def first_difference(a: Path, b: Path) -> str | None:
-    """None if folders ``a`` and ``b`` hold the same files with the same content, else where
-    they first differ (files in name order)."""
+    """None if folders ``a`` and ``b`` hold the same files with the same content, else the
+    files that differ (in name order) and the first one's first differing line."""
     fa = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file())
     fb = sorted(p.relative_to(b) for p in b.rglob("*") if p.is_file())
     if fa != fb:
         only = sorted(set(fa) ^ set(fb))
         return f"{only[0]} is written by one checkout only"
+    differ = []
     for rel in fa:
         x, y = (a / rel).read_bytes(), (b / rel).read_bytes()
+        if rel.name == "_stderr":
+            x, y = _stderr(x), _stderr(y)
         if x == y:
             continue
         if rel.suffix == ".npz" and _npz_content(a / rel) == _npz_content(b / rel):
             continue
-        return f"{rel} differs ({_first_line(x, y)})"
-    return None
+        differ.append((rel, x, y))
+    if not differ:
+        return None
+    rel, x, y = differ[0]
+    return f"{', '.join(str(d[0]) for d in differ)} differ ({rel}: {_first_line(x, y)})"
 
 
 def main(argv=None) -> int:
