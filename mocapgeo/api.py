@@ -4,7 +4,7 @@
     loopify(motion) -> LoopResult            blend(a, b, s) -> BlendResult
     mean(motions) -> MeanResult              distance(a, b) -> float
     distance_matrix(motions) -> DistanceMatrix
-    nearest(probe, motions, k=5) -> (probe name, names, distances)
+    nearest(probe, motions, k=5) -> Neighbours (probe name, names, distances)
     cluster(motions or matrix) -> Clustering
 
 Wherever a motion is asked for, a :class:`~mocapgeo.body.model.Motion` or a path to a motion
@@ -36,6 +36,7 @@ from mocapgeo.library import cluster as clustering
 from mocapgeo.library import distance as dist
 from mocapgeo.library.cluster import Clustering
 from mocapgeo.library.dataset import CurveSet
+from mocapgeo.library.distance import Neighbours
 from mocapgeo.library.motion_curves import DEFAULT_SAMPLES
 from mocapgeo.loop.loopify import LoopResult
 from mocapgeo.loop.loopify import loopify as loop_motion
@@ -364,7 +365,7 @@ def nearest(probe: MotionLike, motions: Sequence[MotionLike], *, k: int = 5,
             channels: str | None = None, root_weight: float = 1.0,
             heading_weight: float | None = None, route_weight: float | None = None,
             features: str | None = None, jobs: int = 1, cache: str | os.PathLike | None = None,
-            asf: str | os.PathLike | None = None):
+            asf: str | os.PathLike | None = None) -> Neighbours:
     """The ``k`` motions nearest to ``probe``, without the whole matrix.
 
     Parameters
@@ -383,9 +384,9 @@ def nearest(probe: MotionLike, motions: Sequence[MotionLike], *, k: int = 5,
 
     Returns
     -------
-    (str, list of str, numpy.ndarray)
-        The probe's name, the k names and their (k,) distances (units as :func:`distance`),
-        nearest first (ties by name).
+    Neighbours
+        ``.probe``: the probe's name; ``.names``: the k names (a tuple); ``.distances``: their
+        (k,) distances (units as :func:`distance`), nearest first (ties by name).
     """
     opts = _options(metric, samples, channels, root_weight, heading_weight, route_weight,
                     features)

@@ -85,13 +85,15 @@ def test_motion_digest_follows_the_content_not_the_name():
 
 def test_nearest_on_motions_is_the_commands():
     probe = sample("16_15")
-    name, names, values = mg.nearest(probe, [probe, sample("16_35"), JUMP], k=2,
-                                     metric="l2", samples=M)
+    near = mg.nearest(probe, [probe, sample("16_35"), JUMP], k=2, metric="l2", samples=M)
     text = run_cli("distance", WALK, WALK2, JUMP, "--metric", "l2", "-M", M, "--query", WALK,
                    "-k", 2)
-    assert name == "16_15"
-    assert text == matrix_io.dumps_neighbours(name, names, values, "csv", metric="l2",
-                                              options=_options("l2"), version=mg.__version__)
+    assert near.probe == "16_15" and near.names == ("16_35", "16_01")
+    assert near.distances.shape == (2,) and near.distances[0] <= near.distances[1]
+    assert not near.distances.flags.writeable
+    assert text == matrix_io.dumps_neighbours(near.probe, near.names, near.distances,
+                                              "csv", metric="l2", options=_options("l2"),
+                                              version=mg.__version__)
 
 
 def _options(metric):

@@ -124,7 +124,8 @@ def test_subject16_matrix_and_query_equal_the_local_ones(cluster):
     probe = cs.paths[3]
     near_local = dist.nearest(probe, cs.paths, 4, opts)
     near_on = dist.nearest(probe, cs.paths, 4, opts, scheduler=address)
-    assert near_on[1] == near_local[1] and np.array_equal(near_on[2], near_local[2])
+    assert near_on.names == near_local.names
+    assert np.array_equal(near_on.distances, near_local.distances)
 
 
 def _pairs(n: int) -> np.ndarray:

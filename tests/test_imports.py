@@ -18,7 +18,12 @@ LAZY = ("numba", "matplotlib", "dask", "distributed")
 #: the packages and modules whose imports all sit at module top (but for LAZY)
 TOP_IMPORTS = ("mocapgeo.io", "mocapgeo.manifold", "mocapgeo.plot", "mocapgeo.api",
                "mocapgeo.threads", "mocapgeo.errors", "mocapgeo.body.model",
-               "mocapgeo.body.kinematics", "mocapgeo.body.features", "mocapgeo.body.convert")
+               "mocapgeo.body.kinematics", "mocapgeo.body.features", "mocapgeo.body.convert",
+               "mocapgeo.library", "mocapgeo.blending", "mocapgeo.loop", "mocapgeo.view")
+#: what a command module may import inside its functions besides LAZY: the package's modules
+#: outside cli/ (they load numpy; the commands' --help must not), and rich and the process
+#: pool (multiprocessing), slow to import for output and work that --help never makes
+CLI_LAZY = ("rich", "concurrent")
 
 
 def module_names() -> list[str]:
@@ -160,26 +165,47 @@ def top_imports(module: str) -> set[str]:
     return out
 
 
+def imports_inside_functions(module: str) -> list[tuple[str, str]]:
+    """(function, imported name) of each import inside a function of ``module``."""
+    out = []
+    for fn in ast.walk(ast.parse(_path(module).read_text())):
+        if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        for node in ast.walk(fn):
+            if isinstance(node, ast.Import):
+                out += [(fn.name, a.name) for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                out += [(fn.name, _resolve(f"{node.module}.{a.name}") or node.module)
+                        for a in node.names]
+    return out
+
+
+def _lazy_modules() -> set[str]:
+    lazy = {m for m in MODULES if top_imports(m) & set(LAZY)}
+    assert "mocapgeo.manifold._dp" in lazy
+    return lazy
+
+
 def test_imports_sit_at_module_top_except_the_lazy_libraries():
     """Inside a function only numba, matplotlib and dask, and the package's modules that load
     them at their top, may be imported; everything else at the module's top."""
-    lazy_modules = {m for m in MODULES if top_imports(m) & set(LAZY)}
-    assert "mocapgeo.manifold._dp" in lazy_modules
-    inside = []
-    for module in (m for m in MODULES if m.startswith(TOP_IMPORTS)):
-        tree = ast.parse(_path(module).read_text())
-        for fn in ast.walk(tree):
-            if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                continue
-            for node in ast.walk(fn):
-                if isinstance(node, ast.Import):
-                    names = [a.name for a in node.names]
-                elif isinstance(node, ast.ImportFrom) and not node.level:
-                    names = [_resolve(f"{node.module}.{a.name}") or node.module
-                             for a in node.names]
-                else:
-                    continue
-                inside += [f"{module}.{fn.name}: {n}" for n in names
-                           if n.split(".")[0] not in LAZY and n not in lazy_modules
-                           and not (module == "mocapgeo" and fn.name == "__getattr__")]
+    lazy_modules = _lazy_modules()
+    inside = [f"{module}.{fn}: {n}"
+              for module in MODULES if module.startswith(TOP_IMPORTS)
+              for fn, n in imports_inside_functions(module)
+              if n.split(".")[0] not in LAZY and n not in lazy_modules
+              and not (module == "mocapgeo" and fn == "__getattr__")]
+    assert not inside, f"{len(inside)} imports inside functions, e.g. " + "; ".join(inside[:8])
+
+
+def test_command_modules_import_only_the_library_inside_functions():
+    """cli/ imports the standard library, click, mocapgeo.errors and its own modules at the
+    top; inside its functions only the rest of the package, rich and the lazy libraries."""
+    lazy_modules = _lazy_modules()
+    inside = [f"{module}.{fn}: {n}"
+              for module in MODULES if module.startswith("mocapgeo.cli.")
+              for fn, n in imports_inside_functions(module)
+              if n.split(".")[0] not in LAZY + CLI_LAZY and n not in lazy_modules
+              and not (n.startswith("mocapgeo.") and not n.startswith("mocapgeo.cli")
+                       and n != "mocapgeo.errors")]
     assert not inside, f"{len(inside)} imports inside functions, e.g. " + "; ".join(inside[:8])

@@ -37,16 +37,23 @@ A closed or shape blend is a loop: its frames are one cycle and frame F would re
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 
 from mocapgeo.blending import rootblend
 from mocapgeo.blending.quality import body_height
 from mocapgeo.body.kinematics import GROUND
 from mocapgeo.body.model import Motion, Skeleton
+from mocapgeo.body.retarget import retarget
+from mocapgeo.body.rotations import continuous_euler
 from mocapgeo.errors import MocapError
-from mocapgeo.manifold import curves
+from mocapgeo.loop import loopify as loop
+from mocapgeo.loop.window import find_window
+from mocapgeo.manifold import closed as closed_curves
+from mocapgeo.manifold import curves, geodesic, reparam, sphere
 
 SPACES = ("open", "closed", "shape")
 #: how the two curves are joined: along the geometry of ``space``, mixed linearly at equal
@@ -156,8 +163,6 @@ def make_clip(motion: Motion, start: int = 0, stop: int | None = None, *, closed
               options: BlendOptions = BlendOptions()) -> Clip:
     """The :class:`Clip` of frames [start, stop) of ``motion`` (a loop window if ``closed``),
     made from its :func:`continuous_euler` channels (a function of the rotations only)."""
-    from mocapgeo.body.rotations import continuous_euler
-
     motion = continuous_euler(motion)
     stop = motion.n_frames if stop is None else int(stop)
     start = int(start)
@@ -216,8 +221,6 @@ def find_cycle(motion: Motion, start: int | None = None, end: int | None = None,
     When the take is too short for ``cycles`` (> 1) cycles but holds one, that cycle is
     repeated (:func:`repeat_cycle`).
     """
-    from mocapgeo.loop import loopify as loop
-
     try:
         res = loop.loopify(motion, start=start, end=end,
                            cycles=None if (start is not None and end is not None) else cycles)
@@ -271,8 +274,6 @@ def _drift(turn: float, displacement: np.ndarray, k: int) -> np.ndarray:
 
 def is_cyclic(motion: Motion) -> bool:
     """True if the window search finds a gait period in the take (the default-space rule)."""
-    from mocapgeo.loop.window import find_window
-
     try:
         return find_window(motion).period is not None
     except MocapError:
@@ -302,7 +303,6 @@ def conform(a: Motion, b: Motion) -> Motion:
     (:func:`mocapgeo.body.retarget.retarget`; MocapError naming the roles either lacks)."""
     if a.skeleton.same_layout(b.skeleton):
         return b
-    from mocapgeo.body.retarget import retarget
 
     return retarget(b, a.skeleton)
 
@@ -324,9 +324,6 @@ def point_on_path(path: np.ndarray, s: float, closed: bool) -> np.ndarray:
     """Geodesic point at s from path points alpha(j/K): exact on the grid, else the slerp of
     the neighbours (projected onto C^c when closed); outside [0, 1] it extrapolates the end
     segment."""
-    from mocapgeo.manifold import closed as closed_curves
-    from mocapgeo.manifold import sphere
-
     k = len(path) - 1
     x = s * k
     j = round(x)
@@ -410,9 +407,6 @@ def geometry(a: Clip, b: Clip, space: str, m: int, s_values, *, method: str = "g
     method: one of :data:`METHODS`: 'geodesic', 'linear' (plain linear mix, no alignment) or
     'linear-aligned' (linear mix of A and B read at its shape-space aligned times, with the
     same clock as a geodesic blend: a registration-curve blend, for comparison)."""
-    from mocapgeo.manifold import closed as closed_curves
-    from mocapgeo.manifold import geodesic, reparam, sphere
-
     _check_choice("space", space, SPACES)
     _check_choice("method", method, METHODS)
     linear = method != "geodesic"
@@ -490,7 +484,6 @@ def split_detail(c: np.ndarray, closed: bool, sigma: float) -> tuple[np.ndarray,
     """
     if sigma < MIN_DETAIL_SIGMA:
         return np.array(c), np.zeros_like(c)
-    from scipy.ndimage import gaussian_filter1d
 
     smooth = gaussian_filter1d(c, sigma, axis=0, mode="wrap" if closed else "nearest")
     return smooth, c - smooth
@@ -510,8 +503,6 @@ def smooth_alignment(qa: np.ndarray, qb: np.ndarray, *,
     Returns (phi (M+1,), shift, distance of the unsmoothed alignment (radians)); the shift
     is lifted to (-0.5, 0.5] periods (the nearer lift keeps B's root times small), so that
     qb's time at qa's t is shift + phi(t)."""
-    from mocapgeo.manifold import reparam
-
     al = reparam.align(qa, qb, closed=True)
     phi, shift = smooth_warp(np.asarray(al.phi), float(al.shift), warp_smoothing)
     return phi, shift - 1.0 if shift > 0.5 else shift, float(al.distance)
@@ -525,8 +516,6 @@ def smooth_warp(phi: np.ndarray, shift: float, width: float) -> tuple[np.ndarray
     standard deviation ``width`` periods (a monotone map stays monotone under a positive
     kernel), and its new value at 0 moves into the shift so that phi(0) = 0, phi(1) = 1.
     """
-    from scipy.ndimage import gaussian_filter1d
-
     k = len(phi) - 1
     if width <= 0 or k < 4:
         return phi, shift
@@ -562,8 +551,6 @@ def blend_curve(g: Geometry, s: float, *, method: str = "geodesic",
     above is mixed linearly, like the detail; s = 0 and 1 stay exact (the departure is 0
     there).
     """
-    from mocapgeo.manifold import sphere
-
     if method != "geodesic":
         return (1.0 - s) * g.ca + s * g.cb
     if g.path is None:
@@ -717,9 +704,6 @@ def matched_cycles(a: Motion, b: Motion, *, cache: dict | None = None,
     cycle against two would have to be warped stride onto strides; the distance tells.
     Returns (cycle of a, cycle of b, {"ka:kb": distance}); a cycle is None if not found.
     """
-    from mocapgeo.manifold import closed as closed_curves
-    from mocapgeo.manifold import reparam
-
     cache = {} if cache is None else cache
 
     def cyc(mo, k):
@@ -891,8 +875,6 @@ def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
 
 
 def _stem(m: Motion) -> str:
-    import os
-
     base = os.path.basename(m.source or "motion")
     return base.rsplit(".", 1)[0] if "." in base else base
 

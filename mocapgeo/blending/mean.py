@@ -29,7 +29,9 @@ from mocapgeo.blending import blend as bl
 from mocapgeo.blending import rootblend
 from mocapgeo.body.model import Motion
 from mocapgeo.errors import MocapError
-from mocapgeo.manifold import curves
+from mocapgeo.manifold import closed as closed_curves
+from mocapgeo.manifold import curves, reparam
+from mocapgeo.manifold import mean as km
 
 #: a blend's settings, but (cycles of the first take, cycles of another) tried when
 #: matching cycle counts: one cycle of the first take, one or two of each other
@@ -132,10 +134,6 @@ def mean_motion(motions: list[Motion], weights=None, *, space: str = "open",
     raw curves, no detail split).  The report's distances are those of the mean to the
     inputs' movements.
     """
-    from mocapgeo.manifold import closed as closed_curves
-    from mocapgeo.manifold import mean as km
-    from mocapgeo.manifold import reparam
-
     if space not in bl.SPACES:
         raise ValueError(f"space must be one of {bl.SPACES}, not {space!r}")
     if method not in METHODS:
@@ -212,9 +210,6 @@ def mean_motion(motions: list[Motion], weights=None, *, space: str = "open",
 def _aligned_q(mu: np.ndarray, q: np.ndarray, warp_smoothing: float) -> np.ndarray:
     """q reparametrized by ``blend.smooth_alignment`` onto mu, unit and closed: the Karcher
     mean averages smoothly warped curves (the raw DP warp's kinks would be speed jumps)."""
-    from mocapgeo.manifold import closed as closed_curves
-    from mocapgeo.manifold import reparam
-
     phi, sh, _ = bl.smooth_alignment(mu, q, warp_smoothing=warp_smoothing)
     return closed_curves.project(reparam.warp(q, phi, closed=True, shift=sh))
 

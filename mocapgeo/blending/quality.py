@@ -52,6 +52,8 @@ import itertools
 from functools import lru_cache
 
 import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.ndimage import gaussian_filter1d
 
 from mocapgeo.body.kinematics import GROUND, UP, skeleton_height, world_positions
 from mocapgeo.body.model import Motion, Skeleton
@@ -158,7 +160,6 @@ def common_grid(positions: np.ndarray, frame_time: float) -> np.ndarray:
     step = 1.0 / COMMON_RATE
     if abs(frame_time - step) <= 1e-9 * step or len(positions) < 2:
         return positions
-    from scipy.interpolate import CubicSpline
 
     t = np.arange(len(positions)) * frame_time
     n = int(np.floor(t[-1] / step + 1e-9)) + 1
@@ -180,8 +181,6 @@ def _smooth_derivatives(grid: np.ndarray) -> tuple[np.ndarray, np.ndarray] | Non
     annihilate straight-line travel exactly (a sampled Gaussian-derivative kernel of a
     2-sample sigma does not).  None if the take is too short.
     """
-    from scipy.ndimage import gaussian_filter1d
-
     sigma = LOWPASS_S * COMMON_RATE
     trim = int(np.ceil(TRIM_SIGMAS * sigma))
     if len(grid) <= 2 * trim + 4:

@@ -28,8 +28,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 from scipy.spatial.transform import Rotation
 
+from mocapgeo.blending.quality import foot_steps
 from mocapgeo.body.kinematics import GROUND, UP, local_rotations
 from mocapgeo.body.model import Motion
 
@@ -161,7 +163,6 @@ def travel_heading(psi: np.ndarray, sigma: float, closed: bool) -> np.ndarray:
     n = len(psi)
     if n < 3 or sigma <= 0:
         return np.array(psi, dtype=np.float64)
-    from scipy.ndimage import gaussian_filter1d
 
     trend = psi[0] + (psi[-1] - psi[0]) * np.linspace(0.0, 1.0, n)
     rest = psi - trend
@@ -294,8 +295,6 @@ def fit_to_feet(motion: Motion, strength: float = 1.0) -> Motion:
     correction adds no jerk of its own.  strength in [0, 1] scales the correction (0: the
     motion unchanged).  Requires :func:`has_root_motion`.
     """
-    from mocapgeo.blending.quality import foot_steps
-
     if motion.n_frames < 2:
         return motion
     weight, step = foot_steps(motion)
@@ -304,8 +303,6 @@ def fit_to_feet(motion: Motion, strength: float = 1.0) -> Motion:
     slide *= np.minimum(weight.sum(axis=1), 1.0)[:, None]
     sigma = FIT_SMOOTHING_S / motion.frame_time
     if sigma > 0:
-        from scipy.ndimage import gaussian_filter1d
-
         slide = gaussian_filter1d(slide, sigma, axis=0, mode="nearest")
     _, pos_cols = root_columns(motion)
     frames = np.array(motion.frames)

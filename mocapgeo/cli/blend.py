@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import importlib.util
+import json
+import math
 import os
+import sys
 
 import click
 
@@ -11,6 +15,7 @@ from mocapgeo.cli.common import (
     FiniteFloat,
     asf_option,
     examples,
+    expand_inputs,
     force_option,
     is_folder,
     kernels_notice,
@@ -21,6 +26,7 @@ from mocapgeo.cli.common import (
     reporter,
     verbosity_options,
 )
+from mocapgeo.cli.loopify import parse_frame
 from mocapgeo.errors import MocapError
 
 SPACE_CHOICES = ["auto", "open", "closed", "shape"]
@@ -33,8 +39,6 @@ S_FIELD = "{s}"
 def _load(src: str, asf: str | None):
     """A motion file, or a BVH read from stdin for '-'."""
     if src == "-":
-        import sys
-
         from mocapgeo.io.bvh import read_bvh
 
         return read_bvh(sys.stdin.read().replace("\r\n", "\n"), "-")
@@ -103,7 +107,6 @@ def _window(text: str | None, fps: float, name: str, path: str):
     """'START:END' (frames, or seconds with 's') -> (start, end) frames, or None."""
     if text is None:
         return None
-    from mocapgeo.cli.loopify import parse_frame
 
     parts = text.split(":")
     if len(parts) != 2:
@@ -131,9 +134,6 @@ def _cycles(text: str | None):
 
 def _json(data) -> str:
     """JSON text with non-finite numbers written as null (never NaN/inf)."""
-    import json
-    import math
-
     def clean(x):
         if isinstance(x, float):
             return x if math.isfinite(x) else None
@@ -150,8 +150,6 @@ def _json(data) -> str:
 
 def _check_plot(path: str | None) -> None:
     if path:
-        import importlib.util
-
         if importlib.util.find_spec("matplotlib") is None:
             raise click.UsageError("--plot needs matplotlib (pip install 'mocapgeo[plot]')")
 
@@ -324,8 +322,6 @@ def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, li
     by body roles (docs/bodies.md).  The summary says how far each take is from the mean and
     whether the averaging settled (converged).
     """
-    from mocapgeo.cli.common import expand_inputs
-
     rep = reporter(quiet, verbose)
     if output == "-" and report_path == "-":
         raise click.UsageError("--report - and -o - cannot both use stdout")

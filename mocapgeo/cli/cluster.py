@@ -2,22 +2,28 @@
 
 from __future__ import annotations
 
+import json
 import os
 
 import click
+from click.core import ParameterSource
 
+from mocapgeo import __version__
 from mocapgeo.cli.common import (
     FiniteFloat,
+    Progress,
     examples,
     expand_inputs,
     force_option,
     kernels_notice,
     make_folders,
+    n_jobs,
     refuse_inputs_as_outputs,
     reporter,
     verbosity_options,
 )
 from mocapgeo.cli.distance import distance_options
+from mocapgeo.errors import MocapError
 
 #: the default linkage (chosen on subject 16: README.md, "Default linkage")
 DEFAULT_METHOD = "average"
@@ -70,8 +76,6 @@ def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tr
     options as `distance`).  Writes each take's cluster (-o), and a summary on stderr; with
     --labels (your own names for the takes) it also scores how well the clusters match them.
     """
-    from mocapgeo import __version__
-    from mocapgeo.errors import MocapError
     from mocapgeo.io.atomic import write_text
     from mocapgeo.library import cluster as cl
 
@@ -115,8 +119,6 @@ def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tr
     texts = [(output, cl.dumps_clustering(result, fmt_out, metric=dm.metric, source=source,
                                           version=__version__))]
     if tree_path:
-        import json
-
         texts.append((tree_path, json.dumps(cl.tree(result.Z, result.names), sort_keys=True,
                                             indent=1, allow_nan=False) + "\n"))
     if newick_path:
@@ -161,9 +163,6 @@ def _is_matrix(path: str) -> bool:
 
 def _read_inputs(ctx, inputs, distance_args, rep):
     """(DistanceMatrix, source name): one matrix file / stdin, or the matrix of motion files."""
-    from click.core import ParameterSource
-
-    from mocapgeo.errors import MocapError
     from mocapgeo.io.matrix import read_matrix
 
     matrices = [p for p in inputs if _is_matrix(p)]
@@ -180,7 +179,6 @@ def _read_inputs(ctx, inputs, distance_args, rep):
         rep.detail(f"read a {len(dm.names)} x {len(dm.names)} {dm.metric} matrix "
                    f"from {inputs[0]}")
         return dm, "<stdin>" if inputs[0] == "-" else inputs[0]
-    from mocapgeo.cli.common import expand_inputs
 
     paths = expand_inputs(inputs, extensions=(".amc", ".bvh", ".npz"))
     if len(paths) < 2 and not paths[0].lower().endswith(".npz"):
@@ -192,7 +190,6 @@ def _read_inputs(ctx, inputs, distance_args, rep):
 
 def _motions_of(inputs, names, asf) -> dict:
     """{name: Motion} of the motion files among ``inputs`` that the matrix names."""
-    from mocapgeo.cli.common import expand_inputs
     from mocapgeo.io import load
     from mocapgeo.library.dataset import _display_names
 
@@ -205,7 +202,6 @@ def _motions_of(inputs, names, asf) -> dict:
 def _motions_matrix(paths, a, rep):
     """The distance matrix of motion files, computed as ``mocapgeo distance`` does."""
     from mocapgeo.body.roles import load_joint_map
-    from mocapgeo.cli.common import Progress, n_jobs
     from mocapgeo.library import distance as dist
 
     opts = dist.options(a["metric"], a["samples"], a["channels"], a["root_weight"],

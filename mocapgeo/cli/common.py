@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import glob
+import importlib.util
+import math
 import os
 import sys
 from collections.abc import Callable, Iterable
@@ -90,8 +92,6 @@ def kernels_cached(module: str = KERNELS, kernels: Iterable[str] = SLOW_KERNELS)
     """Whether numba's cache holds an index (``<module>.<kernel>-<line>.py311.nbi``) newer than
     the kernels' source for each of ``kernels``, in any place numba keeps it: ``__pycache__``
     beside the source, ``$NUMBA_CACHE_DIR`` or the user's cache folder."""
-    import importlib.util
-
     spec = importlib.util.find_spec(module)
     if spec is None or not spec.origin:
         return True
@@ -262,8 +262,6 @@ class FiniteFloat(click.FloatRange):
         return "" if self.min is None and self.max is None else super()._describe_range()
 
     def convert(self, value, param, ctx):
-        import math
-
         rv = super().convert(value, param, ctx)
         if not math.isfinite(rv):
             self.fail(f"{value!r} is not a finite number", param, ctx)

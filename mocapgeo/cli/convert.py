@@ -24,6 +24,7 @@ from mocapgeo.cli.common import (
     run_batch,
     verbosity_options,
 )
+from mocapgeo.errors import MocapError
 
 
 def load_input(path: str, asf: str | None = None):
@@ -56,8 +57,6 @@ def _convert_one(src: str, dst: str, fmt: str, asf: str | None) -> None:
 
 def _convert_job(args) -> str | None:
     """Worker of ``-j``: None on success, else the one-line error."""
-    from mocapgeo.errors import MocapError
-
     src = args[0]
     try:
         _convert_one(*args)
@@ -110,7 +109,7 @@ def convert(inputs, output, fmt, asf, jobs, keep_going, force, quiet, verbose):
     if workers <= 1:
         status = run_batch(paths, work, rep, keep_going)
     else:
-        from concurrent.futures import ProcessPoolExecutor
+        from concurrent.futures import ProcessPoolExecutor  # lazy: it would slow every --help
 
         with ProcessPoolExecutor(workers) as pool:
             for (path, dst, _, _), err in zip(jobs_list, pool.map(_convert_job, jobs_list)):

@@ -3,18 +3,28 @@
 
 from __future__ import annotations
 
+import os
+import time
+
 import click
 
+from mocapgeo import __version__
 from mocapgeo.cli.common import (
     FiniteFloat,
     Progress,
     examples,
+    expand_inputs,
     force_option,
     jobs_option,
     keep_going_option,
+    kernels_notice,
+    make_folders,
+    n_jobs,
+    refuse_inputs_as_outputs,
     reporter,
     verbosity_options,
 )
+from mocapgeo.errors import MocapError
 
 METRIC_CHOICES = ("l2", "open", "closed", "shape")
 #: default --heading-weight and --route-weight of the SRV metrics (mocapgeo.library.motion_curves'
@@ -84,7 +94,6 @@ def _scheduler_address(ctx, param, value):
     """``--scheduler``: 'local' or a Dask address (a malformed one is a usage error)."""
     if value is None:
         return None
-    from mocapgeo.errors import MocapError
     from mocapgeo.library.dask_backend import check_address
 
     try:
@@ -125,18 +134,7 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
     the same for any -j and any input order.  A pair that fails is reported and no matrix is
     written (exit 1).  With --query FILE: the K nearest motions to FILE.
     """
-    import time
-
-    from mocapgeo import __version__
     from mocapgeo.body.roles import load_joint_map
-    from mocapgeo.cli.common import (
-        expand_inputs,
-        kernels_notice,
-        make_folders,
-        n_jobs,
-        refuse_inputs_as_outputs,
-    )
-    from mocapgeo.errors import MocapError
     from mocapgeo.io import matrix as matrix_io
     from mocapgeo.library import distance as dist
 
@@ -165,12 +163,13 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
     t0 = time.perf_counter()
     with Progress(rep, f"{metric} pairs") as bar:
         if query:
-            probe, names, values = dist.nearest(
+            near = dist.nearest(
                 query, paths, k, opts, jobs=workers, cache=cache_dir, progress=bar,
                 on_failure=rep.error, asf=asf, on_error=on_error, scheduler=scheduler,
                 note=rep.detail)
-            text = matrix_io.dumps_neighbours(probe, names, values, out_fmt, metric=metric,
-                                              options=opts.as_dict(), version=__version__)
+            text = matrix_io.dumps_neighbours(near.probe, near.names, near.distances,
+                                              out_fmt, metric=metric, options=opts.as_dict(),
+                                              version=__version__)
         else:
             dm = dist.distance_matrix(paths, opts, jobs=workers, cache=cache_dir, progress=bar,
                                       on_failure=rep.error, asf=asf, on_error=on_error,
@@ -182,7 +181,7 @@ def distance(inputs, metric, samples, channels, root_weight, heading_weight, rou
         matrix_io.write_matrix(dm, output, out_fmt, "float32" if float32 else "float64")
     else:
         write_text(output, text)
-    what = f"{len(names)} neighbours of {probe}" if query else \
+    what = f"{len(near.names)} neighbours of {near.probe}" if query else \
         f"{len(dm.names)} x {len(dm.names)} {metric} matrix"
     where = f"{workers} worker(s)" if scheduler in (None, "local") else f"Dask at {scheduler}"
     rep.detail(f"{what} in {time.perf_counter() - t0:.2f} s with {where}")
@@ -211,12 +210,7 @@ def index(inputs, samples, channels, root_weight, heading_weight, route_weight, 
     entry is keyed by the file's contents (sha256, with its skeleton) and the options, so a
     rerun reads only the files that are new or changed.
     """
-    import os
-    import time
-
     from mocapgeo.body.roles import load_joint_map
-    from mocapgeo.cli.common import expand_inputs
-    from mocapgeo.errors import MocapError
     from mocapgeo.library import dataset
     from mocapgeo.library import motion_curves as mcurves
 

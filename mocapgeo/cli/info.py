@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+import os
+
 import click
 
 from mocapgeo.cli.common import (
@@ -13,6 +16,7 @@ from mocapgeo.cli.common import (
     run_batch,
     verbosity_options,
 )
+from mocapgeo.cli.convert import load_input
 from mocapgeo.errors import MocapError, printable
 
 
@@ -85,11 +89,7 @@ def info(inputs, as_json, joint_map, asf, keep_going, quiet, verbose):
     """Joints, channels, frames, fps, duration and the joints found for each body role
     (pelvis, spine, neck, head, left/right hip, knee, ankle, toe, shoulder, elbow, wrist) of
     motion files (.amc, .bvh; '-' = BVH on stdin). -v lists the joints and their channels."""
-    import json
-    import os
-
     from mocapgeo.body.roles import load_joint_map
-    from mocapgeo.cli.convert import load_input
     from mocapgeo.io import find_asf
 
     rep = reporter(quiet, verbose)

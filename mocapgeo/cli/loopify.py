@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import importlib.util
+import json
 import os
+import time
 
 import click
 
+from mocapgeo import __version__
 from mocapgeo.cli.common import (
     asf_option,
     examples,
@@ -138,9 +142,6 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
     and turn per cycle are printed (and reported) for chaining cycles in a game engine;
     --in-place removes them.
     """
-    import json
-    import time
-
     t0 = time.perf_counter()
     rep = reporter(quiet, verbose)
     paths = expand_inputs(inputs)
@@ -148,8 +149,6 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
     if report_path == "-" and output == "-":
         raise click.UsageError("--report - and -o - cannot both use stdout")
     if plot_path:
-        import importlib.util
-
         if importlib.util.find_spec("matplotlib") is None:
             raise click.UsageError("--plot needs matplotlib (pip install 'mocapgeo[plot]')")
     if output and not is_folder(output):
@@ -176,7 +175,7 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
     reports: list[dict] = []
     outcomes = []
     if workers > 1:
-        from concurrent.futures import ProcessPoolExecutor
+        from concurrent.futures import ProcessPoolExecutor  # lazy: it would slow every --help
 
         pool = ProcessPoolExecutor(workers)
         try:
@@ -232,8 +231,6 @@ REPORT_TAG, REPORTS_TAG = "mocapgeo-loop-report", "mocapgeo-loop-reports"
 
 def loop_report_document(reports: list[dict], several: bool) -> dict:
     """The --report JSON (docs/formats.md): one input's report, or ``{"loops": [...]}``."""
-    from mocapgeo import __version__
-
     if several:
         return {"format": REPORTS_TAG, "version": __version__,
                 "loops": [dict(r, format=REPORT_TAG, version=__version__) for r in reports]}

@@ -15,10 +15,15 @@ from mocapgeo.threads import single_blas_thread
 
 single_blas_thread()              # before numpy is first imported (mocapgeo.threads says why)
 
+import os
+import signal
+import threading
+import warnings
+
 import click
 
 from mocapgeo import __version__
-from mocapgeo.errors import MocapError
+from mocapgeo.errors import MocapError, MocapWarning, printable
 
 #: sub-command name -> "module:function"; modules are imported only when the command runs
 COMMANDS = {
@@ -125,11 +130,6 @@ def _interruption(exc: BaseException) -> KeyboardInterrupt | None:
 
 def main(argv=None):
     """Entry point: runs the group, turns MocapError into one line and exit status 1."""
-    import signal
-    import threading
-
-    from mocapgeo.errors import printable
-
     debug = "--debug" in (sys.argv[1:] if argv is None else argv)
     if threading.current_thread() is threading.main_thread():   # signals reach it only
         signal.signal(signal.SIGTERM, _raise_terminated)
@@ -185,10 +185,6 @@ def main(argv=None):
 def _show_mocap_warnings() -> None:
     """Show :class:`MocapWarning` as one line ``mocapgeo: warning: ...`` on stderr (each
     message once); other warnings as Python shows them."""
-    import warnings
-
-    from mocapgeo.errors import MocapWarning, printable
-
     shown = warnings.showwarning
 
     def show(message, category, filename, lineno, file=None, line=None):
@@ -211,8 +207,6 @@ def _say(message: str) -> None:
 def _quiet_stdout() -> None:
     """Point stdout at /dev/null, so that the interpreter's final flush of a broken or full
     stdout raises nothing more."""
-    import os
-
     try:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

@@ -8,6 +8,8 @@ import sys
 
 import click
 
+from mocapgeo.cli.main import cli
+
 #: text width of the generated help (independent of the terminal)
 WIDTH = 96
 
@@ -28,8 +30,6 @@ def _help(command: click.Command, name: str, parent: click.Context | None) -> st
 
 def reference() -> str:
     """The Markdown text of docs/options.md."""
-    from mocapgeo.cli.main import cli
-
     root = click.Context(cli, info_name="mocapgeo", terminal_width=WIDTH,
                          max_content_width=WIDTH, help_option_names=["-h", "--help"])
     parts = [HEADER, "## mocapgeo\n", "```text\n" + cli.get_help(root) + "\n```\n"]

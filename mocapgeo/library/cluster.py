@@ -19,10 +19,19 @@ but a Ward-like criterion; the tree is still well defined and monotone.
 
 from __future__ import annotations
 
+import csv
+import io
+import json
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.cluster.hierarchy import cophenet, fcluster, leaves_list
+from scipy.cluster.hierarchy import linkage as _linkage
+
+from mocapgeo.io.numbers import fmt as number_text
+from mocapgeo.library.evaluate import scores as _scores
 
 METHODS = ("average", "complete", "single", "ward")
 
@@ -70,8 +79,6 @@ def condensed(D: np.ndarray) -> np.ndarray:
 
 def linkage(D, method: str = "average") -> np.ndarray:
     """scipy linkage matrix (N-1, 4) of the (N, N) distance matrix ``D`` with ``method``."""
-    from scipy.cluster.hierarchy import linkage as _linkage
-
     if method not in METHODS:
         raise ValueError(f"unknown linkage method {method!r} (known: {', '.join(METHODS)})")
     d = condensed(check_matrix(D))
@@ -89,8 +96,6 @@ def _scale(d: np.ndarray) -> float:
     """1, or the power of two at or below the largest distance when they are so large that squaring
     them (ward, the correlation) would overflow: the linkages here are the same for distances
     divided by it, and dividing by a power of two is exact."""
-    import math
-
     top = float(d.max(initial=0.0))
     return math.ldexp(1.0, math.frexp(top)[1] - 1) if top > LARGE_DISTANCE else 1.0
 
@@ -108,8 +113,6 @@ def cut(Z: np.ndarray, k: int | None = None, threshold: float | None = None) -> 
     ``threshold`` (items merged at a height <= threshold share a cluster). Exactly one of
     the two must be given. Cluster 1 holds the first item, the next new number the next
     item in a new cluster, and so on."""
-    from scipy.cluster.hierarchy import fcluster
-
     n = Z.shape[0] + 1
     if (k is None) == (threshold is None):
         raise ValueError("give exactly one of k and threshold")
@@ -159,8 +162,6 @@ def cophenetic_correlation(Z: np.ndarray, D) -> float | None:
     """Pearson correlation between the (N, N) distances ``D`` and the tree's cophenetic ones;
     None where it is undefined: the distances or the tree's heights do not vary (two items,
     or all pairs equally far)."""
-    from scipy.cluster.hierarchy import cophenet
-
     d = condensed(check_matrix(D))
     tree_d = cophenet(Z)
     if np.ptp(d) == 0.0 or np.ptp(tree_d) == 0.0:
@@ -175,8 +176,6 @@ def cophenetic_correlation(Z: np.ndarray, D) -> float | None:
 
 def leaf_order(Z: np.ndarray) -> np.ndarray:
     """(N,) item indices from left to right in the dendrogram."""
-    from scipy.cluster.hierarchy import leaves_list
-
     return leaves_list(Z)
 
 
@@ -217,8 +216,7 @@ def newick(Z: np.ndarray, names: Sequence[str], fmt=None) -> str:
     ``fmt`` turns a float into text (default :func:`mocapgeo.io.numbers.fmt`, the shortest
     round-trip positional form).
     """
-    if fmt is None:
-        from mocapgeo.io.numbers import fmt
+    fmt = number_text if fmt is None else fmt
     n = Z.shape[0] + 1
     if len(names) != n:
         raise ValueError(f"{len(names)} names for a tree of {n} items")
@@ -273,8 +271,6 @@ def cluster_matrix(D, names: Sequence[str], method: str = "average", k: int | No
     With neither, k is the number of distinct ``labels`` if given, else :func:`widest_gap_k`.
     With ``labels`` (N true labels), the four scores of :mod:`mocapgeo.library.evaluate`.
     """
-    from mocapgeo.library.evaluate import scores as _scores
-
     D = check_matrix(D, names)
     if k is not None and threshold is not None:
         raise ValueError("give k or threshold, not both")
@@ -301,10 +297,6 @@ def dumps_clustering(c: Clustering, fmt_name: str, metric: str = "", source: str
     """The clusters as 'csv' (``name,cluster[,label]`` rows in name order) or 'json' (clusters,
     nested tree, Newick, cophenetic correlation, scores, provenance; sorted keys). Same
     clustering -> same bytes; NaN/inf refused."""
-    import csv
-    import io
-    import json
-
     if fmt_name == "csv":
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")

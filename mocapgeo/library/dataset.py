@@ -19,16 +19,24 @@ not share the unit normalisation of the joint curves (which would trade the gait
 from __future__ import annotations
 
 import hashlib
+import io
 import os
 import zipfile
 import zlib
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from mocapgeo import __version__
 from mocapgeo.errors import MocapError
+from mocapgeo.io import find_asf, load, load_skeleton, open_input
+from mocapgeo.io.atomic import write_bytes
 from mocapgeo.library.motion_curves import ROUTE_DIMS, CurveOptions, motion_curve
+from mocapgeo.manifold import closed as closed_curves
+from mocapgeo.manifold import curves as mc
+from mocapgeo.manifold import reparam
+from mocapgeo.manifold.curves import srv
 
 #: largest closure residual |G(q)| accepted after projecting onto C^c
 CLOSURE_TOL = 1e-8
@@ -128,8 +136,6 @@ def layout_key(skeleton) -> str:
 
 def rig_free(options: CurveOptions) -> CurveOptions:
     """``options`` with the rig-free features, as a set mixing skeletons is compared."""
-    from dataclasses import replace
-
     return replace(options, features=RIG_FREE)
 
 
@@ -137,8 +143,6 @@ def rig_free(options: CurveOptions) -> CurveOptions:
 
 def file_sha256(path: str) -> str:
     """Hex sha256 of the file's bytes."""
-    from mocapgeo.io import open_input
-
     h = hashlib.sha256()
     try:
         with open_input(path) as fh:
@@ -173,8 +177,6 @@ def motion_sha256(motion) -> str:
 
 def content_key(file_sha: str, skeleton_sha: str, options: CurveOptions) -> str:
     """The key of one curve: what it was made from and how (hex sha256, 64 characters)."""
-    from mocapgeo import __version__
-
     text = (f"{file_sha}|{skeleton_sha}|{options.samples}|{options.channels}|"
             f"{options.root_weight!r}|{options.heading_weight!r}|{options.route_weight!r}|"
             f"{options.features}|{options.joint_map!r}|{options.smooth!r}|{__version__}")
@@ -185,7 +187,6 @@ def _skeleton_file(path: str, asf: str | None) -> str | None:
     """The ASF file an AMC is read with (None for BVH)."""
     if not path.lower().endswith(".amc"):
         return None
-    from mocapgeo.io import find_asf
 
     return asf or find_asf(path)
 
@@ -226,8 +227,6 @@ def load_set(paths: Sequence[str], options: CurveOptions, asf: str | None = None
 
 def _load_set(paths, options, asf, on_error, reuse) -> CurveSet:
     """:func:`load_set` without the switch: MixedLayouts when layouts differ (not 'bones')."""
-    from mocapgeo.io import load, load_skeleton
-
     known = {} if reuse is None else {k: i for i, k in enumerate(reuse.keys)}
     skeletons: dict[str, tuple[str, object]] = {}
     kept, curves, shas, keys, layouts = [], [], [], [], []
@@ -363,14 +362,11 @@ def metric_data(curves: np.ndarray, metric: str, route_weight: float = 0.0):
     if route_weight > 0:
         if curves.ndim != 3 or curves.shape[2] <= ROUTE_DIMS:
             raise MocapError(f"curves of shape {curves.shape} hold no route columns")
-        from mocapgeo.manifold.curves import srv
 
         routes = np.stack([srv(c) for c in curves[:, :, -ROUTE_DIMS:]])
         return Routed(metric_data(curves[:, :, :-ROUTE_DIMS], metric), routes, float(route_weight))
     if metric == "l2":
         return curves.copy()
-    from mocapgeo.manifold import closed as closed_curves
-    from mocapgeo.manifold import curves as mc
 
     out, bad = [], []
     for i, c in enumerate(curves):
@@ -382,8 +378,6 @@ def metric_data(curves: np.ndarray, metric: str, route_weight: float = 0.0):
                     raise ValueError(f"projection onto closed curves did not converge"
                                      f" (|G| = {info['residual']:.3g})")
             if metric == "shape":
-                from mocapgeo.manifold import reparam
-
                 q = reparam.prepare(q, closed=True)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as e:
             bad.append((i, str(e) or type(e).__name__))
@@ -399,10 +393,6 @@ def metric_data(curves: np.ndarray, metric: str, route_weight: float = 0.0):
 def save_index(cs: CurveSet, path: str, shape_norms: np.ndarray | None = None) -> None:
     """Write ``cs`` to an .npz (atomic, no pickle): names, paths, hashes, keys, curves, options;
     shape_norms (N, n): the shape search's bounds (:mod:`mocapgeo.library.search`), if given."""
-    import io
-
-    from mocapgeo.io.atomic import write_bytes
-
     buf = io.BytesIO()
     np.savez_compressed(
         buf, tag=np.array(INDEX_TAG), names=np.array(cs.names, dtype=str),
@@ -426,8 +416,6 @@ def load_index(path: str) -> CurveSet:
     compress beyond :data:`MAX_CURVES_COMPRESSION`, and curves whose shape disagrees with the
     names or the sample count the index says it holds.
     """
-    from mocapgeo.io import open_input
-
     try:
         with open_input(path) as fh:
             _check_compression(fh, path)

@@ -16,7 +16,7 @@ the product of the two spaces.
     options(metric, samples, channels=None, root_weight=1, heading_weight=None,
             route_weight=None, features=None) -> DistanceOptions
     distance_matrix(inputs, opts, jobs=1, cache=None, ...) -> DistanceMatrix
-    nearest(probe, inputs, k, opts, ...) -> (probe name, names, distances)
+    nearest(probe, inputs, k, opts, ...) -> Neighbours (probe name, names, distances)
     compute_pairs(curve_set, pairs, opts, ...) -> (P,) distances
 
 The pair loop is cut into blocks of index pairs (:func:`mocapgeo.library.pairs.block_size`);
@@ -34,11 +34,25 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from mocapgeo import __version__
 from mocapgeo.body.model import Motion
 from mocapgeo.errors import MocapError
+from mocapgeo.io.matrix import DistanceMatrix
+from mocapgeo.io.pair_cache import PairCache
+from mocapgeo.library import search
 from mocapgeo.library.compute import POOL_MIN_SECONDS, compute_pairs
 from mocapgeo.library.dask_backend import CONNECT_TIMEOUT
-from mocapgeo.library.dataset import CurveSet, MixedLayouts, rig_free
+from mocapgeo.library.dataset import (
+    CurveError,
+    CurveSet,
+    MixedLayouts,
+    is_index,
+    load_index,
+    load_set,
+    metric_data,
+    motion_set,
+    rig_free,
+)
 from mocapgeo.library.motion_curves import (
     DEFAULT_CHANNELS,
     DEFAULT_FEATURES,
@@ -48,6 +62,7 @@ from mocapgeo.library.motion_curves import (
     DEFAULT_SMOOTH,
     CurveOptions,
 )
+from mocapgeo.manifold import geodesic
 
 METRICS = ("l2", "open", "closed", "shape")
 #: the metric used when none is asked for (evidence: README.md, "Choices, on subject 16")
@@ -69,8 +84,6 @@ class DistanceOptions:
         """Everything the distances depend on (written to JSON files and cache keys)."""
         d = {"metric": self.metric, **self.curve.as_dict()}
         if self.metric == "closed":
-            from mocapgeo.manifold import geodesic
-
             d.update(path_segments=geodesic.DEFAULT_K, path_tol=geodesic.DEFAULT_TOL,
                      path_max_iter=geodesic.DEFAULT_MAX_ITER)
         return d
@@ -147,9 +160,6 @@ def distance_matrix(inputs, opts: DistanceOptions | None = None, jobs: int = 1, 
     scheduler: a Dask scheduler address or 'local'; pool_min_seconds, connect_timeout: when a
     process pool pays and how long to wait for a scheduler (see :func:`compute_pairs`).
     """
-    from mocapgeo import __version__
-    from mocapgeo.io.matrix import DistanceMatrix
-
     opts = opts or DistanceOptions()
     cs = gather(inputs, opts.curve, asf=asf, on_error=on_error)
     opts = replace(opts, curve=cs.options)
@@ -171,14 +181,35 @@ def distance_matrix(inputs, opts: DistanceOptions | None = None, jobs: int = 1, 
                           version=__version__, sha256=cs.sha256)
 
 
+@dataclass(frozen=True, eq=False)
+class Neighbours:
+    """The motions nearest to a probe, nearest first (ties by name).
+
+    probe: the probe's name; names: (k,) the neighbours' names; distances: (k,) float64, their
+    distances to the probe (radians of the metric), read-only.
+    """
+
+    probe: str
+    names: tuple[str, ...]
+    distances: np.ndarray
+
+    def __post_init__(self):
+        d = np.array(self.distances, dtype=np.float64)
+        if d.shape != (len(self.names),):
+            raise ValueError(f"{len(self.names)} names but distances of shape {d.shape}")
+        d.setflags(write=False)
+        object.__setattr__(self, "names", tuple(self.names))
+        object.__setattr__(self, "distances", d)
+
+
 def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: int = 1,
             cache=None, progress=None, on_failure=None, asf: str | None = None,
             on_error=None, scheduler: str | None = None,
-            note: Callable[[str], None] | None = None) -> tuple[str, list[str], np.ndarray]:
+            note: Callable[[str], None] | None = None) -> Neighbours:
     """The ``k`` motions of ``inputs`` nearest to ``probe`` (a path or a Motion), without the
     full matrix.
 
-    Returns (probe name, names, distances) sorted by distance then name.  Entries with the
+    Returns the :class:`Neighbours`, sorted by distance then name.  Entries with the
     probe's own content (the same file) are left out.  shape: the exact search of
     :mod:`mocapgeo.library.search` (lower bounds prune, the answer is the full scan's; note(msg)
     is told how many distances it computed); the others compute every distance.  Other
@@ -187,7 +218,6 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
     if k < 1:
         raise MocapError(f"-k must be at least 1, not {k}")
     opts = opts or DistanceOptions()
-    from mocapgeo.library.dataset import is_index, load_set, motion_set
 
     if isinstance(probe, Motion):
         probe_set = motion_set([probe], opts.curve)
@@ -205,9 +235,6 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
         raise MocapError("the database holds nothing but the probe itself")
     db = db.subset(keep)
     if opts.metric == "shape":
-        from mocapgeo.library import search
-        from mocapgeo.library.dataset import CurveError
-
         stored = {}
         for path in ([] if isinstance(inputs, CurveSet) else inputs):
             if _is_path(path) and is_index(path):
@@ -227,7 +254,7 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
         if note:
             note(f"computed {found.computed} of {found.candidates} distances (the lower bound"
                  f" pruned {100 * found.pruned:.0f} %)")
-        return p.names[0], found.names, found.distances
+        return Neighbours(p.names[0], found.names, found.distances)
     cs, prepared = prepared_set(CurveSet.concat([p, db]), opts.metric, on_error)
     db = cs.subset(range(1, len(cs)))
     failures = _Failures(on_failure)
@@ -238,7 +265,7 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
     if failures:
         raise MocapError(f"{len(failures)} of {len(values)} pairs failed")
     order = sorted(range(len(values)), key=lambda r: (values[r], db.names[r]))[:k]
-    return p.names[0], [db.names[r] for r in order], values[order]
+    return Neighbours(p.names[0], [db.names[r] for r in order], values[order])
 
 
 def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
@@ -251,8 +278,6 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
     different skeletons are compared with those: the set's options then say 'bones'.  A Motion
     is named after its ``source`` (:func:`mocapgeo.library.dataset.motion_set`).
     """
-    from mocapgeo.library.dataset import is_index, load_index, load_set, motion_set
-
     if isinstance(inputs, CurveSet):
         sets = [inputs]
     else:
@@ -310,8 +335,6 @@ def prepared_set(cs: CurveSet, metric: str, on_error: Callable[[MocapError], Non
     Each such motion is a MocapError naming its file (a take of two frames, NaN curves in an
     index): raised at once without ``on_error``, else handed to it and the motion left out.
     """
-    from mocapgeo.library.dataset import CurveError, metric_data
-
     try:
         return cs, metric_data(cs.curves, metric, cs.options.route_weight)
     except CurveError as e:
@@ -334,6 +357,5 @@ def _is_path(x) -> bool:
 def _open_cache(cache, opts: DistanceOptions):
     if cache is None or not isinstance(cache, (str, os.PathLike)):
         return cache
-    from mocapgeo.io.pair_cache import PairCache
 
     return PairCache(cache, opts.as_dict())

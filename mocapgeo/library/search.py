@@ -2,7 +2,7 @@
 
     shape_norms(curves, route_weight) -> (N, n) per-coordinate norms of the shape SRVs
     lower_bounds(probe_norms, probe_route, norms, routes, weight, M) -> (N,) radians
-    knn(probe, db, k, opts, ...) -> Neighbours (names, distances, how many were computed)
+    knn(probe, db, k, opts, ...) -> Found (names, distances, how many were computed)
 
 The bound (docs/geometry.md §6): a reparametrization (q o gamma) sqrt(gamma') keeps the L2 norm of
 every coordinate function of q, so by Cauchy-Schwarz on each coordinate
@@ -28,6 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from mocapgeo.errors import MocapError
+from mocapgeo.library.compute import compute_pairs
+from mocapgeo.library.dataset import CurveSet, Routed, metric_data
+from mocapgeo.library.motion_curves import ROUTE_DIMS
+from mocapgeo.manifold.curves import srv
 
 #: radians times M taken off the coordinate-norm bound before it prunes: the discrete action
 #: changes the coordinate norms by O(1/M) (the bound exceeded the computed distance by up to
@@ -41,8 +45,6 @@ ROUND = 16
 def shape_norms(curves: np.ndarray, route_weight: float) -> tuple[np.ndarray, np.ndarray | None]:
     """Per-coordinate L2 norms (N, n) of the shape metric's unit SRVs of (N, M+1, n') curves,
     rows of unit length, and the route SRVs (N, M, ROUTE_DIMS) (None without a route)."""
-    from mocapgeo.library.dataset import Routed, metric_data
-
     prepared = metric_data(curves, "shape", route_weight)
     main = prepared.main if isinstance(prepared, Routed) else prepared
     norms = np.stack([_norms(p.q) for p in main]) if len(main) else np.zeros((0, 0))
@@ -77,9 +79,6 @@ def norms_for(cs, stored: dict[str, np.ndarray]) -> np.ndarray:
 
 def route_srvs(curves: np.ndarray) -> np.ndarray:
     """SRVs (N, M, ROUTE_DIMS) of the route columns of (N, M+1, n) curves (as ``metric_data``)."""
-    from mocapgeo.library.motion_curves import ROUTE_DIMS
-    from mocapgeo.manifold.curves import srv
-
     return np.stack([srv(c) for c in np.asarray(curves)[:, :, -ROUTE_DIMS:]])
 
 
@@ -109,9 +108,9 @@ def lower_bounds(probe_norms: np.ndarray, probe_route: np.ndarray | None, norms:
 
 
 @dataclass(frozen=True)
-class Neighbours:
-    """names, distances (K,) sorted by (distance, name); computed: exact distances computed;
-    candidates: entries searched."""
+class Found:
+    """What the search found: names, distances (K,) sorted by (distance, name); computed: exact
+    distances computed; candidates: entries searched."""
 
     names: list[str]
     distances: np.ndarray
@@ -125,16 +124,13 @@ class Neighbours:
 
 
 def knn(probe, db, k: int, opts, norms: np.ndarray | None = None, jobs: int = 1, cache=None,
-        on_failure=None, scheduler: str | None = None) -> Neighbours:
+        on_failure=None, scheduler: str | None = None) -> Found:
     """The k entries of CurveSet ``db`` nearest to the one-curve CurveSet ``probe`` (shape).
 
     norms: :func:`shape_norms` of ``db`` (an index stores them; computed here when None: then
     every entry is prepared once, but only the unpruned pairs are computed).  Other arguments as
     :func:`mocapgeo.library.compute.compute_pairs`.  A failed pair raises MocapError.
     """
-    from mocapgeo.library.dataset import CurveSet
-    from mocapgeo.library.compute import compute_pairs
-
     if opts.metric != "shape":
         raise MocapError(f"the pruned search needs the shape metric, not {opts.metric}")
     weight = probe.options.route_weight
@@ -167,4 +163,4 @@ def knn(probe, db, k: int, opts, norms: np.ndarray | None = None, jobs: int = 1,
             raise MocapError(f"{len(failed)} of {len(values)} pairs failed")
         best = sorted(best + [(float(v), db.names[i]) for v, i in zip(values, take)])[:k]
         done += len(take)
-    return Neighbours([n for _, n in best], np.array([v for v, _ in best]), done, len(order))
+    return Found([n for _, n in best], np.array([v for v, _ in best]), done, len(order))

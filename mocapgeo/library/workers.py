@@ -15,10 +15,12 @@ caller's stdout and stderr open.  Three measures:
 
 from __future__ import annotations
 
+import ctypes
 import os
 import signal
 import sys
 import threading
+import time
 
 #: seconds between two looks of a worker's watchdog at the run's main process
 WATCHDOG_SECONDS = 0.5
@@ -37,8 +39,6 @@ def start_worker(main_pid: int) -> None:
 
 def _die_with_parent() -> None:
     """SIGKILL from the kernel when this process's parent dies (Linux prctl; best effort)."""
-    import ctypes
-
     try:
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
@@ -48,8 +48,6 @@ def _die_with_parent() -> None:
 
 def _watch(main_pid: int) -> None:
     """End this process (no cleanup: the parent owns every output) once ``main_pid`` is gone."""
-    import time
-
     while _alive(main_pid):
         time.sleep(WATCHDOG_SECONDS)
     os._exit(1)

@@ -31,12 +31,12 @@ import numpy as np
 
 from mocapgeo.body.kinematics import GROUND, point_names, skeleton_height, world_positions
 from mocapgeo.body.model import Motion
+from mocapgeo.body.rotations import RotationChart, continuous_euler
 from mocapgeo.errors import MocapError
 from mocapgeo.loop import rootmotion, seam
 from mocapgeo.loop.window import Window, WindowOptions, find_window, pose_features
 from mocapgeo.manifold import closed as closed_curves
 from mocapgeo.manifold.curves import srv, srv_inverse, unit_and_length
-from mocapgeo.body.rotations import RotationChart, continuous_euler
 
 #: ways to choose the start point of the inverse
 ANCHORS = ("midrange", "start")

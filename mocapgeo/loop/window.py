@@ -26,6 +26,7 @@ import numpy as np
 
 from mocapgeo.body.kinematics import GROUND, UP, skeleton_height, world_transforms
 from mocapgeo.body.model import Motion
+from mocapgeo.body.rotations import RotationChart
 from mocapgeo.errors import MocapError
 
 
@@ -165,7 +166,6 @@ def pose_features(motion: Motion, height: float | None = None, *,
     rel = _yaw_rotate(rel, -facing(rots[0]))
     height = height or skeleton_height(motion.skeleton) or 1.0
     x = rel.reshape(len(rel), -1) / height
-    from mocapgeo.body.rotations import RotationChart
 
     # joints near gimbal lock by their rotation vectors, as loopify curves them
     ang = RotationChart(motion, motion.skeleton.rotation_columns()).encode(motion.angles())

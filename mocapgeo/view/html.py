@@ -16,6 +16,7 @@ from importlib import resources
 
 import numpy as np
 
+from mocapgeo.io.atomic import write_text
 from mocapgeo.view.clips import Clip
 
 #: clip colours in order (matplotlib's tab10, as the PNG figures)
@@ -128,6 +129,4 @@ def render(page: Page) -> str:
 
 def write(page: Page, path: str) -> None:
     """Write the page to ``path`` atomically."""
-    from mocapgeo.io.atomic import write_text
-
     write_text(path, render(page))

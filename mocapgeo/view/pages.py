@@ -10,11 +10,15 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
+from scipy.cluster.hierarchy import dendrogram
 
 from mocapgeo.body.kinematics import world_positions
 from mocapgeo.body.model import Motion
+from mocapgeo.loop.loopify import _frames
+from mocapgeo.plot.cluster import _link_colour_func, label_colours
 from mocapgeo.view.clips import chained, clip_of
 from mocapgeo.view.html import Page, Table, Track
 
@@ -80,16 +84,12 @@ def loop_page(motion: Motion, result, label: str, repeats: int = LOOP_REPEATS,
 def _closing_pose(result, loop: Motion) -> np.ndarray:
     """(P, 3) world pose one cycle after frame 0 of a loop written with its drift: the closing
     end of the loop's curve, with the cycle's turn and travel."""
-    from mocapgeo.loop.loopify import _frames
-
     full = _frames(result.source_frames, result.curve_after, result.split, result.layout,
                    loop.skeleton, False)
     return world_positions(loop.with_frames(full[-1:]))[0]
 
 
 def _with_seams(c, seams):
-    from dataclasses import replace
-
     return replace(c, seams=tuple(int(s) for s in seams))
 
 
@@ -124,10 +124,6 @@ def cluster_page(c, D: np.ndarray, motions: dict, title: str = "") -> Page:
     """Dendrogram and heatmap of clustering ``c`` (coloured as :mod:`mocapgeo.plot.cluster`'s
     figure), one clip per leaf with a motion in ``motions`` ({name: Motion}); clicking a leaf
     plays its clip.  Without motions (a matrix input) the figures alone."""
-    from scipy.cluster.hierarchy import dendrogram
-
-    from mocapgeo.plot.cluster import _link_colour_func, label_colours
-
     d = dendrogram(c.Z, no_plot=True, labels=list(c.names),
                    link_color_func=_link_colour_func(c))
     order = [int(i) for i in d["leaves"]]
