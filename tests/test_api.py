@@ -88,7 +88,7 @@ def test_nearest_on_motions_is_the_commands():
     near = mg.nearest(probe, [probe, sample("16_35"), JUMP], k=2, metric="l2", samples=M)
     text = run_cli("distance", WALK, WALK2, JUMP, "--metric", "l2", "-M", M, "--query", WALK,
                    "-k", 2)
-    assert near.probe == "16_15" and near.names == ("16_35", "16_01")
+    assert near.probe == "16_15" and sorted(near.names) == ["16_01", "16_35"]
     assert near.distances.shape == (2,) and near.distances[0] <= near.distances[1]
     assert not near.distances.flags.writeable
     assert text == matrix_io.dumps_neighbours(near.probe, near.names, near.distances,

@@ -91,7 +91,9 @@ class BlendOptions:
     a path point;
     cycle_pairs: (cycles of A, cycles of B) tried when matching cycle counts;
     match_samples: curve samples of the shape-space distance that decides the cycle counts;
-    fit_ramp: the foot fit fades out over this much of s next to s = 0 and s = 1.
+    fit_ramp: the foot fit fades out over this much of s next to s = 0 and s = 1;
+    align: the elastic alignment's search (:class:`mocapgeo.manifold.reparam.AlignOptions`),
+    for the warp of B to A and the distances that match cycle counts.
     """
 
     warp_smoothing: float = 0.08
@@ -102,6 +104,7 @@ class BlendOptions:
     cycle_pairs: tuple[tuple[int, int], ...] = ((1, 1), (1, 2), (2, 1))
     match_samples: int = 100
     fit_ramp: float = 0.1
+    align: reparam.AlignOptions = field(default_factory=reparam.AlignOptions)
 
 
 @dataclass(frozen=True, eq=False)
@@ -438,7 +441,7 @@ def geometry(a: Clip, b: Clip, space: str, m: int, s_values, *, method: str = "g
         # ground) fix the gait phase (docs/results/blend.md, "Alignment on the raw curves")
         phi, shift, d_dp = smooth_alignment(closed_curves.project(clip_srv(ca, True, a).q),
                                             closed_curves.project(clip_srv(cb, True, b).q),
-                                            warp_smoothing=options.warp_smoothing)
+                                            options=options)
         q_al = closed_curves.project(reparam.warp(qb, phi, closed=True, shift=shift))
         info["alignment"] = {"shift": shift, "distance_before": float(sphere.distance(qa, qb)),
                              "distance_dp": d_dp,
@@ -495,16 +498,16 @@ def _rms(ca: np.ndarray, cb: np.ndarray) -> float:
 
 
 def smooth_alignment(qa: np.ndarray, qb: np.ndarray, *,
-                     warp_smoothing: float = BlendOptions().warp_smoothing
+                     options: BlendOptions = BlendOptions()
                      ) -> tuple[np.ndarray, float, float]:
     """Closed unit SRV qb (M, n) aligned to qa (M, n) as a blend aligns B to A: the start
-    shift and warp of ``reparam.align``, the warp smoothed (:func:`smooth_warp`,
-    ``warp_smoothing`` periods).
+    shift and warp of ``reparam.align`` (searching as ``options.align`` says), the warp
+    smoothed (:func:`smooth_warp`, ``options.warp_smoothing`` periods).
     Returns (phi (M+1,), shift, distance of the unsmoothed alignment (radians)); the shift
     is lifted to (-0.5, 0.5] periods (the nearer lift keeps B's root times small), so that
     qb's time at qa's t is shift + phi(t)."""
-    al = reparam.align(qa, qb, closed=True)
-    phi, shift = smooth_warp(np.asarray(al.phi), float(al.shift), warp_smoothing)
+    al = reparam.align(qa, qb, closed=True, options=options.align)
+    phi, shift = smooth_warp(np.asarray(al.phi), float(al.shift), options.warp_smoothing)
     return phi, shift - 1.0 if shift > 0.5 else shift, float(al.distance)
 
 
@@ -723,7 +726,8 @@ def matched_cycles(a: Motion, b: Motion, *, cache: dict | None = None,
         cbm = resample_clip(clip_b, m)
         n_angles = cbm.shape[1] - (1 if clip_b.root is not None else 0)
         qb = clip_srv(match_turns(cbm, resample_clip(clip_a, m), n_angles), True, clip_b).q
-        d = float(reparam.align(qa, closed_curves.project(qb), closed=True).distance)
+        d = float(reparam.align(qa, closed_curves.project(qb), closed=True,
+                                options=options.align).distance)
         tried[f"{ka}:{kb}"] = d
         if best is None or d < best[0]:
             best = (d, ca, cb)

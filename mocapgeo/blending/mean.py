@@ -158,7 +158,7 @@ def mean_motion(motions: list[Motion], weights=None, *, space: str = "open",
         qs = closed_curves.project(qs)
     if space == "shape":
         res = km.aligned_mean(qs, w, closed=True,
-                              align=lambda mu, q: _aligned_q(mu, q, options.warp_smoothing))
+                              align=lambda mu, q: _aligned_q(mu, q, options))
     else:
         res = km.karcher_mean(qs, w, closed=closed)
     mu = res.mean
@@ -166,8 +166,7 @@ def mean_motion(motions: list[Motion], weights=None, *, space: str = "open",
     phis = [reparam.identity(m)] * len(clips)
     if space == "shape":
         for i, q in enumerate(qs):
-            phis[i], shifts[i], _ = bl.smooth_alignment(mu, q,
-                                                        warp_smoothing=options.warp_smoothing)
+            phis[i], shifts[i], _ = bl.smooth_alignment(mu, q, options=options)
     grid = np.linspace(0.0, 1.0, m + 1)
 
     def aligned(c, phi, sh):
@@ -207,10 +206,10 @@ def mean_motion(motions: list[Motion], weights=None, *, space: str = "open",
     return MeanResult(motion, report)
 
 
-def _aligned_q(mu: np.ndarray, q: np.ndarray, warp_smoothing: float) -> np.ndarray:
+def _aligned_q(mu: np.ndarray, q: np.ndarray, options: bl.BlendOptions) -> np.ndarray:
     """q reparametrized by ``blend.smooth_alignment`` onto mu, unit and closed: the Karcher
     mean averages smoothly warped curves (the raw DP warp's kinks would be speed jumps)."""
-    phi, sh, _ = bl.smooth_alignment(mu, q, warp_smoothing=warp_smoothing)
+    phi, sh, _ = bl.smooth_alignment(mu, q, options=options)
     return closed_curves.project(reparam.warp(q, phi, closed=True, shift=sh))
 
 
