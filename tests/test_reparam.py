@@ -221,6 +221,15 @@ def test_the_step_limit_is_an_option():
         reparam.AlignOptions(2)                           # keyword-only
 
 
+@pytest.mark.parametrize("bad", [{"max_step": 0}, {"start_candidates": 0}, {"refine_sweeps": -1},
+                                 {"refine_iterations": 2.5}, {"blur_tol": float("nan")},
+                                 {"refine_max_move": 0.0}, {"start_margin": -0.1}])
+def test_align_options_refuse_what_the_search_cannot_do(bad):
+    [name] = bad
+    with pytest.raises(ValueError, match=f"AlignOptions.{name} must be"):
+        reparam.AlignOptions(**bad)
+
+
 def test_dp_of_a_curve_with_itself_is_the_identity():
     q = SmoothCurve(3, 10, closed=False).srv(80)
     assert np.allclose(reparam.dp_warp(q, q), reparam.identity(80))

@@ -32,7 +32,7 @@ the first one then refined from the inverse of that warp (``_open_pair``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import scipy.fft
@@ -109,6 +109,19 @@ class AlignOptions:
     open_sweeps: int = 2
     inverse_sweeps: int = 1
     refine_smoothing: float = 1.0
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            low = 1 if f.name in ("max_step", "start_candidates") else 0
+            if f.type == "int":
+                ok = isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= low
+            else:
+                ok = isinstance(v, (int, float, np.floating)) and bool(np.isfinite(v)) and v >= 0
+                ok = ok and (v > 0 or f.name not in ("refine_min_scale", "refine_max_move"))
+            if not ok:
+                kind = f"a whole number >= {low}" if f.type == "int" else "a finite number >= 0"
+                raise ValueError(f"AlignOptions.{f.name} must be {kind}, not {v!r}")
 
 
 #: (numerical guards, not settings: below them a result is wrong, not worse)
