@@ -364,8 +364,9 @@ def nearest(probe: MotionLike, motions: Sequence[MotionLike], *, k: int = 5,
             metric: str = dist.DEFAULT_METRIC, samples: int = DEFAULT_SAMPLES,
             channels: str | None = None, root_weight: float = 1.0,
             heading_weight: float | None = None, route_weight: float | None = None,
-            features: str | None = None, jobs: int = 1, cache: str | os.PathLike | None = None,
-            asf: str | os.PathLike | None = None) -> Neighbours:
+            features: str | None = None, jobs: int = 1,
+            cache: str | os.PathLike | None = None, asf: str | os.PathLike | None = None
+            ) -> Neighbours:
     """The ``k`` motions nearest to ``probe``, without the whole matrix.
 
     Parameters

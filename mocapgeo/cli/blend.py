@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import math
 import os
 import sys
 
@@ -134,24 +133,14 @@ def _cycles(text: str | None):
 
 def _json(data) -> str:
     """JSON text with non-finite numbers written as null (never NaN/inf)."""
-    def clean(x):
-        if isinstance(x, float):
-            return x if math.isfinite(x) else None
-        if isinstance(x, dict):
-            return {str(k): clean(v) for k, v in x.items()}
-        if isinstance(x, (list, tuple)):
-            return [clean(v) for v in x]
-        if hasattr(x, "tolist"):
-            return clean(x.tolist())
-        return x
+    from mocapgeo.view.html import json_ready
 
-    return json.dumps(clean(data), indent=2) + "\n"
+    return json.dumps(json_ready(data), indent=2) + "\n"
 
 
 def _check_plot(path: str | None) -> None:
-    if path:
-        if importlib.util.find_spec("matplotlib") is None:
-            raise click.UsageError("--plot needs matplotlib (pip install 'mocapgeo[plot]')")
+    if path and importlib.util.find_spec("matplotlib") is None:
+        raise click.UsageError("--plot needs matplotlib (pip install 'mocapgeo[plot]')")
 
 
 @click.command("blend", epilog=examples(

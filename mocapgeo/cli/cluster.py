@@ -9,15 +9,14 @@ import click
 from click.core import ParameterSource
 
 from mocapgeo import __version__
+from mocapgeo.cli import common
 from mocapgeo.cli.common import (
     FiniteFloat,
-    Progress,
     examples,
     expand_inputs,
     force_option,
     kernels_notice,
     make_folders,
-    n_jobs,
     refuse_inputs_as_outputs,
     reporter,
     verbosity_options,
@@ -207,8 +206,8 @@ def _motions_matrix(paths, a, rep):
     opts = dist.options(a["metric"], a["samples"], a["channels"], a["root_weight"],
                         a["heading_weight"], a["route_weight"], a["features"],
                         load_joint_map(a["joint_map"]).pairs, smooth=a["smooth"])
-    with Progress(rep, f"{a['metric']} pairs") as bar:
-        return dist.distance_matrix(paths, opts, jobs=n_jobs(a["jobs"]), cache=a["cache_dir"],
+    with common.Progress(rep, f"{a['metric']} pairs") as bar:
+        return dist.distance_matrix(paths, opts, jobs=common.n_jobs(a["jobs"]), cache=a["cache_dir"],
                                     progress=bar, on_failure=rep.error, asf=a["asf"])
 
 

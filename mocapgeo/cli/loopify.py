@@ -148,9 +148,8 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
     several = len(paths) > 1
     if report_path == "-" and output == "-":
         raise click.UsageError("--report - and -o - cannot both use stdout")
-    if plot_path:
-        if importlib.util.find_spec("matplotlib") is None:
-            raise click.UsageError("--plot needs matplotlib (pip install 'mocapgeo[plot]')")
+    if plot_path and importlib.util.find_spec("matplotlib") is None:
+        raise click.UsageError("--plot needs matplotlib (pip install 'mocapgeo[plot]')")
     if output and not is_folder(output):
         fmt = motion_format(output, fmt)    # a file's or a pattern's extension
     fmt = (fmt or "bvh").lower()

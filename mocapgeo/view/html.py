@@ -77,18 +77,18 @@ def _b64(a: np.ndarray) -> str:
     return base64.b64encode(np.ascontiguousarray(a, dtype="<f4").tobytes()).decode("ascii")
 
 
-def _finite(x):
+def json_ready(x):
     """JSON-ready copy: floats must be finite (NaN/inf become None), arrays become lists."""
     if isinstance(x, float):
         return x if math.isfinite(x) else None
     if isinstance(x, dict):
-        return {str(k): _finite(v) for k, v in x.items()}
+        return {str(k): json_ready(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_finite(v) for v in x]
+        return [json_ready(v) for v in x]
     if isinstance(x, np.ndarray):
-        return _finite(x.tolist())
+        return json_ready(x.tolist())
     if isinstance(x, np.generic):
-        return _finite(x.item())
+        return json_ready(x.item())
     return x
 
 
@@ -115,7 +115,7 @@ def page_data(page: Page) -> dict:
 
 def render(page: Page) -> str:
     """The whole HTML document of ``page``."""
-    data = json.dumps(_finite(page_data(page)), sort_keys=True, separators=(",", ":"),
+    data = json.dumps(json_ready(page_data(page)), sort_keys=True, separators=(",", ":"),
                       allow_nan=False)
     # inside <script>, "</" would end the element: JSON allows the escaped solidus
     data = data.replace("</", "<\\/")
