@@ -85,13 +85,15 @@ def test_motion_digest_follows_the_content_not_the_name():
 
 def test_nearest_on_motions_is_the_commands():
     probe = sample("16_15")
-    name, names, values = mg.nearest(probe, [probe, sample("16_35"), JUMP], k=2,
-                                     metric="l2", samples=M)
+    near = mg.nearest(probe, [probe, sample("16_35"), JUMP], k=2, metric="l2", samples=M)
     text = run_cli("distance", WALK, WALK2, JUMP, "--metric", "l2", "-M", M, "--query", WALK,
                    "-k", 2)
-    assert name == "16_15"
-    assert text == matrix_io.dumps_neighbours(name, names, values, "csv", metric="l2",
-                                              options=_options("l2"), version=mg.__version__)
+    assert near.probe == "16_15" and sorted(near.names) == ["16_01", "16_35"]
+    assert near.distances.shape == (2,) and near.distances[0] <= near.distances[1]
+    assert not near.distances.flags.writeable
+    assert text == matrix_io.dumps_neighbours(near.probe, near.names, near.distances,
+                                              "csv", metric="l2", options=_options("l2"),
+                                              version=mg.__version__)
 
 
 def _options(metric):
@@ -215,17 +217,18 @@ outputs = []
 for code in json.load(sys.stdin):
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
-        exec(compile(code, "docs/api.md", "exec"), {"__name__": "__main__"})
+        exec(compile(code, "docs", "exec"), {"__name__": "__main__"})
     outputs.append(buf.getvalue())
 print(json.dumps(outputs))
 """
 
 
-def test_the_api_page_prints_what_it_says(tmp_path):
+@pytest.mark.parametrize("page, least", [("api.md", 5), ("settings.md", 2)])
+def test_the_api_page_prints_what_it_says(tmp_path, page, least):
     import json
 
-    examples = doc_examples(ROOT / "docs" / "api.md")
-    assert len(examples) >= 5
+    examples = doc_examples(ROOT / "docs" / page)
+    assert len(examples) >= least
     (tmp_path / "data").symlink_to(ROOT / "data")
     r = subprocess.run([sys.executable, "-c", RUN_EXAMPLES], cwd=tmp_path, capture_output=True,
                        text=True, check=False, timeout=900,

@@ -72,12 +72,11 @@ def test_probe_gives_the_values_of_a_block():
     assert np.array_equal(values, pair_block(prepared, pairs[:2], "shape")[0])
 
 
-def test_unreachable_scheduler_is_one_clear_error(monkeypatch):
-    monkeypatch.setattr(db, "CONNECT_TIMEOUT", "1s")
+def test_unreachable_scheduler_is_one_clear_error():
     cs = dataset.load_set(SAMPLE_FILES, motion_curves.CurveOptions(40))
     with pytest.raises(MocapError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
         dist.distance_matrix(cs, dist.DistanceOptions("l2", cs.options),
-                             scheduler="tcp://127.0.0.1:9")
+                             scheduler="tcp://127.0.0.1:9", connect_timeout="1s")
 
 
 # -- on a LocalCluster -------------------------------------------------------------------------
@@ -125,7 +124,8 @@ def test_subject16_matrix_and_query_equal_the_local_ones(cluster):
     probe = cs.paths[3]
     near_local = dist.nearest(probe, cs.paths, 4, opts)
     near_on = dist.nearest(probe, cs.paths, 4, opts, scheduler=address)
-    assert near_on[1] == near_local[1] and np.array_equal(near_on[2], near_local[2])
+    assert near_on.names == near_local.names
+    assert np.array_equal(near_on.distances, near_local.distances)
 
 
 def _pairs(n: int) -> np.ndarray:

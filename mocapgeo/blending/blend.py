@@ -37,16 +37,23 @@ A closed or shape blend is a loop: its frames are one cycle and frame F would re
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 
 from mocapgeo.blending import rootblend
 from mocapgeo.blending.quality import body_height
 from mocapgeo.body.kinematics import GROUND
 from mocapgeo.body.model import Motion, Skeleton
+from mocapgeo.body.retarget import retarget
+from mocapgeo.body.rotations import continuous_euler
 from mocapgeo.errors import MocapError
-from mocapgeo.manifold import curves
+from mocapgeo.loop import loopify as loop
+from mocapgeo.loop.window import find_window
+from mocapgeo.manifold import closed as closed_curves
+from mocapgeo.manifold import curves, geodesic, reparam, sphere
 
 SPACES = ("open", "closed", "shape")
 #: how the two curves are joined: along the geometry of ``space``, mixed linearly at equal
@@ -84,7 +91,9 @@ class BlendOptions:
     a path point;
     cycle_pairs: (cycles of A, cycles of B) tried when matching cycle counts;
     match_samples: curve samples of the shape-space distance that decides the cycle counts;
-    fit_ramp: the foot fit fades out over this much of s next to s = 0 and s = 1.
+    fit_ramp: the foot fit fades out over this much of s next to s = 0 and s = 1;
+    align: the elastic alignment's search (:class:`mocapgeo.manifold.reparam.AlignOptions`),
+    for the warp of B to A and the distances that match cycle counts.
     """
 
     warp_smoothing: float = 0.08
@@ -95,6 +104,7 @@ class BlendOptions:
     cycle_pairs: tuple[tuple[int, int], ...] = ((1, 1), (1, 2), (2, 1))
     match_samples: int = 100
     fit_ramp: float = 0.1
+    align: reparam.AlignOptions = field(default_factory=reparam.AlignOptions)
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,8 +166,6 @@ def make_clip(motion: Motion, start: int = 0, stop: int | None = None, *, closed
               options: BlendOptions = BlendOptions()) -> Clip:
     """The :class:`Clip` of frames [start, stop) of ``motion`` (a loop window if ``closed``),
     made from its :func:`continuous_euler` channels (a function of the rotations only)."""
-    from mocapgeo.body.rotations import continuous_euler
-
     motion = continuous_euler(motion)
     stop = motion.n_frames if stop is None else int(stop)
     start = int(start)
@@ -216,8 +224,6 @@ def find_cycle(motion: Motion, start: int | None = None, end: int | None = None,
     When the take is too short for ``cycles`` (> 1) cycles but holds one, that cycle is
     repeated (:func:`repeat_cycle`).
     """
-    from mocapgeo.loop import loopify as loop
-
     try:
         res = loop.loopify(motion, start=start, end=end,
                            cycles=None if (start is not None and end is not None) else cycles)
@@ -271,8 +277,6 @@ def _drift(turn: float, displacement: np.ndarray, k: int) -> np.ndarray:
 
 def is_cyclic(motion: Motion) -> bool:
     """True if the window search finds a gait period in the take (the default-space rule)."""
-    from mocapgeo.loop.window import find_window
-
     try:
         return find_window(motion).period is not None
     except MocapError:
@@ -302,7 +306,6 @@ def conform(a: Motion, b: Motion) -> Motion:
     (:func:`mocapgeo.body.retarget.retarget`; MocapError naming the roles either lacks)."""
     if a.skeleton.same_layout(b.skeleton):
         return b
-    from mocapgeo.body.retarget import retarget
 
     return retarget(b, a.skeleton)
 
@@ -324,9 +327,6 @@ def point_on_path(path: np.ndarray, s: float, closed: bool) -> np.ndarray:
     """Geodesic point at s from path points alpha(j/K): exact on the grid, else the slerp of
     the neighbours (projected onto C^c when closed); outside [0, 1] it extrapolates the end
     segment."""
-    from mocapgeo.manifold import closed as closed_curves
-    from mocapgeo.manifold import sphere
-
     k = len(path) - 1
     x = s * k
     j = round(x)
@@ -410,9 +410,6 @@ def geometry(a: Clip, b: Clip, space: str, m: int, s_values, *, method: str = "g
     method: one of :data:`METHODS`: 'geodesic', 'linear' (plain linear mix, no alignment) or
     'linear-aligned' (linear mix of A and B read at its shape-space aligned times, with the
     same clock as a geodesic blend: a registration-curve blend, for comparison)."""
-    from mocapgeo.manifold import closed as closed_curves
-    from mocapgeo.manifold import geodesic, reparam, sphere
-
     _check_choice("space", space, SPACES)
     _check_choice("method", method, METHODS)
     linear = method != "geodesic"
@@ -444,7 +441,7 @@ def geometry(a: Clip, b: Clip, space: str, m: int, s_values, *, method: str = "g
         # ground) fix the gait phase (docs/results/blend.md, "Alignment on the raw curves")
         phi, shift, d_dp = smooth_alignment(closed_curves.project(clip_srv(ca, True, a).q),
                                             closed_curves.project(clip_srv(cb, True, b).q),
-                                            warp_smoothing=options.warp_smoothing)
+                                            options=options)
         q_al = closed_curves.project(reparam.warp(qb, phi, closed=True, shift=shift))
         info["alignment"] = {"shift": shift, "distance_before": float(sphere.distance(qa, qb)),
                              "distance_dp": d_dp,
@@ -490,7 +487,6 @@ def split_detail(c: np.ndarray, closed: bool, sigma: float) -> tuple[np.ndarray,
     """
     if sigma < MIN_DETAIL_SIGMA:
         return np.array(c), np.zeros_like(c)
-    from scipy.ndimage import gaussian_filter1d
 
     smooth = gaussian_filter1d(c, sigma, axis=0, mode="wrap" if closed else "nearest")
     return smooth, c - smooth
@@ -502,18 +498,16 @@ def _rms(ca: np.ndarray, cb: np.ndarray) -> float:
 
 
 def smooth_alignment(qa: np.ndarray, qb: np.ndarray, *,
-                     warp_smoothing: float = BlendOptions().warp_smoothing
+                     options: BlendOptions = BlendOptions()
                      ) -> tuple[np.ndarray, float, float]:
     """Closed unit SRV qb (M, n) aligned to qa (M, n) as a blend aligns B to A: the start
-    shift and warp of ``reparam.align``, the warp smoothed (:func:`smooth_warp`,
-    ``warp_smoothing`` periods).
+    shift and warp of ``reparam.align`` (searching as ``options.align`` says), the warp
+    smoothed (:func:`smooth_warp`, ``options.warp_smoothing`` periods).
     Returns (phi (M+1,), shift, distance of the unsmoothed alignment (radians)); the shift
     is lifted to (-0.5, 0.5] periods (the nearer lift keeps B's root times small), so that
     qb's time at qa's t is shift + phi(t)."""
-    from mocapgeo.manifold import reparam
-
-    al = reparam.align(qa, qb, closed=True)
-    phi, shift = smooth_warp(np.asarray(al.phi), float(al.shift), warp_smoothing)
+    al = reparam.align(qa, qb, closed=True, options=options.align)
+    phi, shift = smooth_warp(np.asarray(al.phi), float(al.shift), options.warp_smoothing)
     return phi, shift - 1.0 if shift > 0.5 else shift, float(al.distance)
 
 
@@ -525,8 +519,6 @@ def smooth_warp(phi: np.ndarray, shift: float, width: float) -> tuple[np.ndarray
     standard deviation ``width`` periods (a monotone map stays monotone under a positive
     kernel), and its new value at 0 moves into the shift so that phi(0) = 0, phi(1) = 1.
     """
-    from scipy.ndimage import gaussian_filter1d
-
     k = len(phi) - 1
     if width <= 0 or k < 4:
         return phi, shift
@@ -562,8 +554,6 @@ def blend_curve(g: Geometry, s: float, *, method: str = "geodesic",
     above is mixed linearly, like the detail; s = 0 and 1 stay exact (the departure is 0
     there).
     """
-    from mocapgeo.manifold import sphere
-
     if method != "geodesic":
         return (1.0 - s) * g.ca + s * g.cb
     if g.path is None:
@@ -717,9 +707,6 @@ def matched_cycles(a: Motion, b: Motion, *, cache: dict | None = None,
     cycle against two would have to be warped stride onto strides; the distance tells.
     Returns (cycle of a, cycle of b, {"ka:kb": distance}); a cycle is None if not found.
     """
-    from mocapgeo.manifold import closed as closed_curves
-    from mocapgeo.manifold import reparam
-
     cache = {} if cache is None else cache
 
     def cyc(mo, k):
@@ -739,7 +726,8 @@ def matched_cycles(a: Motion, b: Motion, *, cache: dict | None = None,
         cbm = resample_clip(clip_b, m)
         n_angles = cbm.shape[1] - (1 if clip_b.root is not None else 0)
         qb = clip_srv(match_turns(cbm, resample_clip(clip_a, m), n_angles), True, clip_b).q
-        d = float(reparam.align(qa, closed_curves.project(qb), closed=True).distance)
+        d = float(reparam.align(qa, closed_curves.project(qb), closed=True,
+                                options=options.align).distance)
         tried[f"{ka}:{kb}"] = d
         if best is None or d < best[0]:
             best = (d, ca, cb)
@@ -891,8 +879,6 @@ def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
 
 
 def _stem(m: Motion) -> str:
-    import os
-
     base = os.path.basename(m.source or "motion")
     return base.rsplit(".", 1)[0] if "." in base else base
 

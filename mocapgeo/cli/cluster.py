@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import json
 import os
 
 import click
+from click.core import ParameterSource
 
+from mocapgeo import __version__
+from mocapgeo.cli import common
 from mocapgeo.cli.common import (
     FiniteFloat,
     examples,
@@ -18,6 +22,7 @@ from mocapgeo.cli.common import (
     verbosity_options,
 )
 from mocapgeo.cli.distance import distance_options
+from mocapgeo.errors import MocapError
 
 #: the default linkage (chosen on subject 16: README.md, "Default linkage")
 DEFAULT_METHOD = "average"
@@ -70,8 +75,6 @@ def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tr
     options as `distance`).  Writes each take's cluster (-o), and a summary on stderr; with
     --labels (your own names for the takes) it also scores how well the clusters match them.
     """
-    from mocapgeo import __version__
-    from mocapgeo.errors import MocapError
     from mocapgeo.io.atomic import write_text
     from mocapgeo.library import cluster as cl
 
@@ -115,8 +118,6 @@ def cluster(ctx, inputs, method, k, threshold, labels_path, output, fmt_name, tr
     texts = [(output, cl.dumps_clustering(result, fmt_out, metric=dm.metric, source=source,
                                           version=__version__))]
     if tree_path:
-        import json
-
         texts.append((tree_path, json.dumps(cl.tree(result.Z, result.names), sort_keys=True,
                                             indent=1, allow_nan=False) + "\n"))
     if newick_path:
@@ -161,9 +162,6 @@ def _is_matrix(path: str) -> bool:
 
 def _read_inputs(ctx, inputs, distance_args, rep):
     """(DistanceMatrix, source name): one matrix file / stdin, or the matrix of motion files."""
-    from click.core import ParameterSource
-
-    from mocapgeo.errors import MocapError
     from mocapgeo.io.matrix import read_matrix
 
     matrices = [p for p in inputs if _is_matrix(p)]
@@ -180,7 +178,6 @@ def _read_inputs(ctx, inputs, distance_args, rep):
         rep.detail(f"read a {len(dm.names)} x {len(dm.names)} {dm.metric} matrix "
                    f"from {inputs[0]}")
         return dm, "<stdin>" if inputs[0] == "-" else inputs[0]
-    from mocapgeo.cli.common import expand_inputs
 
     paths = expand_inputs(inputs, extensions=(".amc", ".bvh", ".npz"))
     if len(paths) < 2 and not paths[0].lower().endswith(".npz"):
@@ -192,7 +189,6 @@ def _read_inputs(ctx, inputs, distance_args, rep):
 
 def _motions_of(inputs, names, asf) -> dict:
     """{name: Motion} of the motion files among ``inputs`` that the matrix names."""
-    from mocapgeo.cli.common import expand_inputs
     from mocapgeo.io import load
     from mocapgeo.library.dataset import _display_names
 
@@ -205,14 +201,13 @@ def _motions_of(inputs, names, asf) -> dict:
 def _motions_matrix(paths, a, rep):
     """The distance matrix of motion files, computed as ``mocapgeo distance`` does."""
     from mocapgeo.body.roles import load_joint_map
-    from mocapgeo.cli.common import Progress, n_jobs
     from mocapgeo.library import distance as dist
 
     opts = dist.options(a["metric"], a["samples"], a["channels"], a["root_weight"],
                         a["heading_weight"], a["route_weight"], a["features"],
                         load_joint_map(a["joint_map"]).pairs, smooth=a["smooth"])
-    with Progress(rep, f"{a['metric']} pairs") as bar:
-        return dist.distance_matrix(paths, opts, jobs=n_jobs(a["jobs"]), cache=a["cache_dir"],
+    with common.Progress(rep, f"{a['metric']} pairs") as bar:
+        return dist.distance_matrix(paths, opts, jobs=common.n_jobs(a["jobs"]), cache=a["cache_dir"],
                                     progress=bar, on_failure=rep.error, asf=a["asf"])
 
 
