@@ -34,7 +34,7 @@ docs-check: venv
 	$(BIN)/python tests/doc_blocks.py
 
 lint: venv
-	$(BIN)/ruff check mocapgeo tests bench
+	$(BIN)/ruff check mocapgeo tests bench studies
 
 bench: venv
 	$(BIN)/pip install --quiet -e '.[bench]'

@@ -137,8 +137,8 @@ def query_rank(curve_fn, db_paths, probe, opts, jobs):
 
 
 def cross_rig(jobs) -> list[str]:
-    from mocapgeo.library import dataset, motion_curves
     from mocapgeo.library import distance as dist
+    from mocapgeo.library import motion_curves
 
     db = sorted(str(p) for p in SUBJECT16.glob("*.amc"))
     opts = dist.options("shape", features="bones")

@@ -66,8 +66,8 @@ def parse_args(argv):
 
 def matrices(paths, metrics, curve, jobs, cache, out):
     """{metric: DistanceMatrix}, computed through the pair cache; seconds per metric."""
-    from mocapgeo.library import distance as dist
     from mocapgeo.io.matrix import write_matrix
+    from mocapgeo.library import distance as dist
 
     found, seconds = {}, {}
     given = {k: v for k, v in curve.items() if v is not None}
@@ -85,8 +85,8 @@ def matrices(paths, metrics, curve, jobs, cache, out):
 
 def evaluate(found, coarse, fine):
     """{(metric, method): {scores}}: coarse at 3 clusters, fine at as many as classes."""
-    from mocapgeo.library.cluster import METHODS, cluster_matrix
     from mocapgeo.io.labels import match_labels
+    from mocapgeo.library.cluster import METHODS, cluster_matrix
 
     rows = {}
     for metric, dm in found.items():
@@ -139,8 +139,8 @@ def check(rows, method) -> list[str]:
 
 
 def figure(found, coarse, method, path):
-    from mocapgeo.library.cluster import cluster_matrix
     from mocapgeo.io.labels import match_labels
+    from mocapgeo.library.cluster import cluster_matrix
     from mocapgeo.plot.cluster import save_comparison_figure
 
     panels = []

@@ -9,11 +9,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
+from mocapgeo.body.kinematics import point_names, world_positions
 from mocapgeo.errors import MocapError
 from mocapgeo.io import load, load_skeleton, read_text
 from mocapgeo.io.amc import DEFAULT_FRAME_TIME, read_amc, write_amc
 from mocapgeo.io.asf import read_asf, write_asf
-from mocapgeo.body.kinematics import point_names, world_positions
 
 SAMPLE_AMCS = ["16_01.amc", "16_15.amc", "16_35.amc"]
 SUBJECT16_AMCS = sorted(p.name for p in SUBJECT16.glob("*.amc")) if SUBJECT16.is_dir() else []

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from conftest import SAMPLES, SHARED
 
+from mocapgeo.body.kinematics import skeleton_height, world_transforms
 from mocapgeo.io import load
 from mocapgeo.io.atomic import write_text
 from mocapgeo.io.bvh import read_bvh, write_bvh
-from mocapgeo.body.kinematics import skeleton_height, world_transforms
 
 BLENDER = shutil.which("blender")
 pytestmark = [pytest.mark.blender,

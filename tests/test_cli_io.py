@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from conftest import MOCAPGEO, SAMPLES, SHARED, needs_shared
 
-from mocapgeo.io import load
 from mocapgeo.body.kinematics import skeleton_height, world_positions
+from mocapgeo.io import load
 
 CMD = MOCAPGEO
 SAMPLE_AMCS = [str(SAMPLES / n) for n in ("16_01.amc", "16_15.amc", "16_35.amc")]

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from conftest import MOCAPGEO, ROOT, SAMPLES, SHARED, needs_shared
 
+from mocapgeo.body.kinematics import world_positions
 from mocapgeo.io import load
 from mocapgeo.loop import seam
-from mocapgeo.body.kinematics import world_positions
 
 BLENDER_FK = ROOT / "tests" / "blender_fk.py"
 

@@ -10,8 +10,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from mocapgeo.io import load, load_skeleton
-from mocapgeo.io.bvh import read_bvh, write_bvh
 from mocapgeo.body.convert import (
     complete_order,
     euler_angles,
@@ -25,6 +23,8 @@ from mocapgeo.body.kinematics import (
     skeleton_height,
     world_positions,
 )
+from mocapgeo.io import load, load_skeleton
+from mocapgeo.io.bvh import read_bvh, write_bvh
 
 ORDERS = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
 #: world positions of the conversion agree to this fraction of the skeleton height

@@ -8,11 +8,11 @@ from conftest import SAMPLES, SHARED, SUBJECT16, needs_shared
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from mocapgeo.body.kinematics import world_positions
 from mocapgeo.errors import MocapError
 from mocapgeo.io import load, read_text
 from mocapgeo.io.amc import read_amc
 from mocapgeo.io.asf import read_asf
-from mocapgeo.body.kinematics import world_positions
 
 ASF_TEXT = read_text(str(SAMPLES / "16.asf"))
 AMC_LINES = read_text(str(SAMPLES / "16_15.amc")).split("\n")

@@ -12,13 +12,12 @@ from hypothesis import strategies as st
 
 from mocapgeo.errors import MocapError
 from mocapgeo.io import matrix as matrix_io
-from mocapgeo.library import compute
-from mocapgeo.library import distance as dist
-from mocapgeo.library.pairs import PAIR_FUNCTIONS, block_size, pair_block
 from mocapgeo.io.pair_cache import PairCache
-from mocapgeo.library import dataset
+from mocapgeo.library import compute, dataset
+from mocapgeo.library import distance as dist
 from mocapgeo.library.dataset import CurveSet
 from mocapgeo.library.motion_curves import CurveOptions
+from mocapgeo.library.pairs import PAIR_FUNCTIONS, block_size, pair_block
 
 M = 40
 

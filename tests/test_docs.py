@@ -7,8 +7,8 @@ import re
 import shutil
 import subprocess
 
-import pytest
 import doc_blocks
+import pytest
 from conftest import ROOT
 
 #: the README's size limit (bytes)
