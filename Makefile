@@ -5,7 +5,7 @@ BIN     = $(VENV)/bin
 SAMPLES = data/samples
 OUT    ?= build/demo
 
-.PHONY: venv demo test lint bench paper docs docs-check clean
+.PHONY: venv demo test coverage lint bench paper docs docs-check clean
 
 $(BIN)/mocapgeo: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,7 +26,12 @@ demo: venv
 test: venv
 	$(BIN)/pytest -q -rs -p no:cacheprovider tests
 
-# the README's commands, run on data/samples: refresh their outputs in place, or check them
+# the coverage of manifold/ with the numba kernels run as Python, so that their lines count
+coverage: venv
+	NUMBA_DISABLE_JIT=1 $(BIN)/pytest -q -p no:cacheprovider --cov=mocapgeo.manifold \
+	  --cov-report=term tests/test_kernels.py tests/test_sphere.py tests/test_curves.py
+
+# the examples of the README and docs/, run on data/samples: refresh their outputs in place, or check them
 docs: venv
 	$(BIN)/python tests/doc_blocks.py --write
 
