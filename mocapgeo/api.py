@@ -29,6 +29,7 @@ from mocapgeo.blending import blend as blending
 from mocapgeo.blending.blend import BlendResult
 from mocapgeo.blending.mean import MeanResult, mean_motion
 from mocapgeo.body.model import Motion, Skeleton
+from mocapgeo.body.roles import load_joint_map
 from mocapgeo.errors import MocapError
 from mocapgeo.io.labels import match_labels, read_labels
 from mocapgeo.io.matrix import DistanceMatrix, read_matrix
@@ -170,13 +171,15 @@ def blend(a: MotionLike, b: MotionLike, s: float | Sequence[float], *, space: st
           skeleton: str | Skeleton | None = None,
           window_a: tuple[int, int] | None = None, window_b: tuple[int, int] | None = None,
           cycles: tuple[int, int] | None = None, fit_feet: bool | None = None,
+          joint_map: str | os.PathLike | None = None,
           asf: str | os.PathLike | None = None) -> BlendResult:
     """Blend motion ``a`` into motion ``b`` along a geodesic of animation curves.
 
     Parameters
     ----------
     a, b : Motion, str or os.PathLike
-        The two motions; they need the same joints and channels.
+        The two motions; a ``b`` of another rig is retargeted onto ``a``'s skeleton by body
+        roles (docs/bodies.md).
     s : float or sequence of float
         Blend parameter(s): 0 gives ``a``, 1 gives ``b``; one output motion per value.
     space : {'auto', 'open', 'closed', 'shape'}
@@ -199,6 +202,9 @@ def blend(a: MotionLike, b: MotionLike, s: float | Sequence[float], *, space: st
     fit_feet : bool, optional
         Fit the blended root path so that feet on the ground do not slide (default: yes,
         except for the 'linear' method).
+    joint_map : str or os.PathLike, optional
+        A ``joint<TAB>role`` TSV naming joints of either rig that the role finder does not
+        know (``--joint-map``).
     asf : str or os.PathLike, optional
         The skeleton of .amc paths.
 
@@ -218,20 +224,23 @@ def blend(a: MotionLike, b: MotionLike, s: float | Sequence[float], *, space: st
         skeleton = ma.skeleton
     return blending.blend(ma, mb, s_values, space=chosen, method=method, samples=samples,
                           frame_time=None if fps is None else 1.0 / fps, skeleton=skeleton,
-                          windows=(window_a, window_b), fit_feet=fit_feet, cycles=cycles)
+                          windows=(window_a, window_b), fit_feet=fit_feet, cycles=cycles,
+                          joint_map=load_joint_map(joint_map))
 
 
 @_single_blas_thread
 def mean(motions: Sequence[MotionLike], *, weights: Sequence[float] | None = None,
          space: str = "auto", samples: int | None = None, fps: float | None = None,
          fit_feet: bool | None = None, method: str = "karcher",
+         joint_map: str | os.PathLike | None = None,
          asf: str | os.PathLike | None = None) -> MeanResult:
     """The weighted Karcher mean of several motions (e.g. a typical walk).
 
     Parameters
     ----------
     motions : sequence of Motion, str or os.PathLike
-        N motions with the same joints and channels.
+        N motions; those of other rigs than the first are retargeted onto its skeleton by
+        body roles.
     weights : sequence of float, optional
         N weights, at least 0 (default: equal).
     space : {'auto', 'open', 'closed', 'shape'}
@@ -244,6 +253,8 @@ def mean(motions: Sequence[MotionLike], *, weights: Sequence[float] | None = Non
         Fit the mean's root path to the feet (default: yes, except for the 'linear' method).
     method : {'karcher', 'linear'}
         'linear' is the baseline: the weighted average of the curves at the aligned times.
+    joint_map : str or os.PathLike, optional
+        As for :func:`blend`.
     asf : str or os.PathLike, optional
         The skeleton of .amc paths.
 
@@ -260,7 +271,7 @@ def mean(motions: Sequence[MotionLike], *, weights: Sequence[float] | None = Non
     return mean_motion(ms, list(weights) if weights else None, space=chosen, samples=samples,
                        frame_time=None if fps is None else 1.0 / fps,
                        fit_feet=(method != "linear") if fit_feet is None else fit_feet,
-                       method=method)
+                       method=method, joint_map=load_joint_map(joint_map))
 
 
 _DISTANCE_OPTIONS = """

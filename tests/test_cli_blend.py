@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -168,3 +169,41 @@ def test_a_short_take_plays_its_cycle_twice_on_the_command_line(tmp_path):
     assert (cut["b"]["cycles"], cut["b"]["repeats"]) == (2, 2)
     out = io.load(str(tmp_path / "b.bvh"))
     assert out.n_frames > 150          # the blend spans the walk's cycle and two run cycles
+
+
+def _renamed_rig(src_bvh: str, tmp_path) -> tuple[str, str]:
+    """The BVH text with every joint renamed j0, j1, ... (no role finder knows them), and the
+    joint map that names them by the roles the original names had."""
+    import re
+
+    from mocapgeo.body.roles import find_roles
+    from mocapgeo.io import load
+
+    names = load(src_bvh).skeleton.names
+    new = {n: f"j{i}" for i, n in enumerate(names)}
+    text = re.sub(r"^(\s*(?:ROOT|JOINT)\s+)(\S+)", lambda m: m.group(1) + new[m.group(2)],
+                  Path(src_bvh).read_text(), flags=re.MULTILINE)
+    roles = find_roles(load(src_bvh).skeleton)
+    table = "".join(f"{new[names[j]]}\t{role}\n" for role, j in roles.joints.items())
+    bvh, tsv = tmp_path / "renamed.bvh", tmp_path / "roles.tsv"
+    bvh.write_text(text)
+    tsv.write_text(table)
+    return str(bvh), str(tsv)
+
+
+@pytest.mark.parametrize("command", ["blend", "mean"])
+def test_joint_map_retargets_a_rig_of_unknown_names(tmp_path, command):
+    """A B whose joints no role finder knows is refused naming the roles; with --joint-map
+    naming them it blends (and averages) exactly as the rig with its own names does."""
+    bvh = tmp_path / "16_35.bvh"
+    assert mg("convert", RUN, "-o", bvh).returncode == 0
+    renamed, roles = _renamed_rig(str(bvh), tmp_path)
+    extra = ["-s", "0.5"] if command == "blend" else []
+    base = [command, WALK, *extra, "--space", "open", "-o", "-"]
+    refused = mg(*base[:2], renamed, *base[2:])
+    assert refused.returncode == 1 and "no joint found for the role" in refused.stderr
+    assert len(refused.stderr.strip().splitlines()) == 1
+    mapped = mg(*base[:2], renamed, *base[2:], "--joint-map", roles)
+    named = mg(*base[:2], bvh, *base[2:])
+    assert mapped.returncode == 0, mapped.stderr
+    assert mapped.stdout == named.stdout and mapped.stdout.startswith("HIERARCHY")

@@ -48,6 +48,7 @@ from mocapgeo.blending.quality import body_height
 from mocapgeo.body.kinematics import GROUND
 from mocapgeo.body.model import Motion, Skeleton
 from mocapgeo.body.retarget import retarget
+from mocapgeo.body.roles import JointMap
 from mocapgeo.body.rotations import continuous_euler
 from mocapgeo.errors import MocapError
 from mocapgeo.loop import loopify as loop
@@ -301,13 +302,13 @@ def _extend_cycle(track: rootblend.RootTrack) -> rootblend.RootTrack:
                                frame=ext(track.frame, False))
 
 
-def conform(a: Motion, b: Motion) -> Motion:
+def conform(a: Motion, b: Motion, joint_map: JointMap | None = None) -> Motion:
     """``b`` on ``a``'s skeleton layout: itself if it has it, else retargeted by body roles
-    (:func:`mocapgeo.body.retarget.retarget`; MocapError naming the roles either lacks)."""
+    (:func:`mocapgeo.body.retarget.retarget`; MocapError naming the roles either lacks);
+    joint_map names joints of either rig that the role finder does not know."""
     if a.skeleton.same_layout(b.skeleton):
         return b
-
-    return retarget(b, a.skeleton)
+    return retarget(b, a.skeleton, joint_map, joint_map)
 
 
 # -- geometry --------------------------------------------------------------------------------
@@ -647,17 +648,19 @@ def cycle_report(d: np.ndarray, psi0: float, turn: float) -> dict:
 # -- the operation ----------------------------------------------------------------------------
 
 def cut_clips(a: Motion, b: Motion, space: str, *, windows=None, cycles=None,
-              options: BlendOptions = BlendOptions()) -> tuple[Clip, Clip, dict]:
+              joint_map: JointMap | None = None, options: BlendOptions = BlendOptions()
+              ) -> tuple[Clip, Clip, dict]:
     """The two clips a blend works on, and a report of how they were cut.
 
     open: the whole takes, or frames [start, stop) of ``windows`` ((start, stop) or None per
     input).  closed / shape: each take cut to whole gait cycles and made a C1 loop by loopify
     (its window search, or the window given: stop = the frame the loop returns to).
     cycles: (k_a, k_b) cycles per loop, or None to choose among ``options.cycle_pairs`` the
-    pair whose loops are nearest in motion space (:func:`matched_cycles`).
+    pair whose loops are nearest in motion space (:func:`matched_cycles`).  A ``b`` of
+    another rig is retargeted onto ``a``'s skeleton first (:func:`conform`, ``joint_map``).
     """
     _check_choice("space", space, SPACES)
-    b = conform(a, b)
+    b = conform(a, b, joint_map)
     wins = windows or (None, None)
     if space == "open":
         clips = [make_clip(mo, *(win or (0, mo.n_frames)), options=options)
@@ -739,7 +742,8 @@ def matched_cycles(a: Motion, b: Motion, *, cache: dict | None = None,
 def blend(a: Motion, b: Motion, s_values, *, space: str = "open", method: str = "geodesic",
           samples: int | None = None, frame_time: float | None = None,
           skeleton: Skeleton | None = None, windows=None, fit_feet: bool | None = None,
-          cycles=None, options: BlendOptions = BlendOptions()) -> BlendResult:
+          cycles=None, joint_map: JointMap | None = None,
+          options: BlendOptions = BlendOptions()) -> BlendResult:
     """Blends of motions a and b at each s of ``s_values`` (s = 0: a, s = 1: b).
 
     space: 'open', 'closed' or 'shape' (see the module docstring; clips by :func:`cut_clips`);
@@ -750,10 +754,11 @@ def blend(a: Motion, b: Motion, s_values, *, space: str = "open", method: str = 
     frames or None per input; fit_feet: correct the root path of blends strictly between
     the inputs so that feet on the ground do not slide (:func:`rootblend.fit_to_feet`);
     default: yes for geodesic blends, no for the baselines (kept plain); cycles: (k_a, k_b)
-    gait cycles per loop (default: matched, see :func:`cut_clips`); options: the settings.
+    gait cycles per loop (default: matched, see :func:`cut_clips`); joint_map: joints of
+    either rig named by role, for retargeting a ``b`` of another rig; options: the settings.
     """
     clip_a, clip_b, cut = cut_clips(a, b, space, windows=windows, cycles=cycles,
-                                    options=options)
+                                    joint_map=joint_map, options=options)
     res = blend_clips(clip_a, clip_b, s_values, space=space, method=method, samples=samples,
                       frame_time=frame_time, skeleton=skeleton, fit_feet=fit_feet,
                       options=options)

@@ -28,6 +28,7 @@ import numpy as np
 from mocapgeo.blending import blend as bl
 from mocapgeo.blending import rootblend
 from mocapgeo.body.model import Motion
+from mocapgeo.body.roles import JointMap
 from mocapgeo.errors import MocapError
 from mocapgeo.manifold import closed as closed_curves
 from mocapgeo.manifold import curves, reparam
@@ -94,13 +95,15 @@ def _weights(weights, n: int) -> np.ndarray:
     return w / w.sum()
 
 
-def clips_for(motions: list[Motion], space: str, *, options: bl.BlendOptions = MEAN_OPTIONS
-              ) -> tuple[list[bl.Clip], list[dict]]:
-    """One clip per motion (see the module docstring), and how each was cut."""
+def clips_for(motions: list[Motion], space: str, *, joint_map: JointMap | None = None,
+              options: bl.BlendOptions = MEAN_OPTIONS) -> tuple[list[bl.Clip], list[dict]]:
+    """One clip per motion (see the module docstring), and how each was cut; motions of
+    other rigs than the first are retargeted onto its skeleton (``joint_map``: joints named
+    by role)."""
     clips, cuts = [], []
     cache: dict = {}
     for i, mo in enumerate(motions):
-        mo = bl.conform(motions[0], mo)
+        mo = bl.conform(motions[0], mo, joint_map)
         if space == "open":
             clips.append(bl.make_clip(mo, options=options))
             cuts.append({})
@@ -122,7 +125,8 @@ def clips_for(motions: list[Motion], space: str, *, options: bl.BlendOptions = M
 def mean_motion(motions: list[Motion], weights=None, *, space: str = "open",
                 samples: int | None = None, frame_time: float | None = None,
                 fit_feet: bool = True, method: str = "karcher",
-                options: bl.BlendOptions = MEAN_OPTIONS) -> MeanResult:
+                joint_map: JointMap | None = None, options: bl.BlendOptions = MEAN_OPTIONS
+                ) -> MeanResult:
     """Weighted Karcher mean of ``motions`` in ``space`` ('open', 'closed', 'shape').
 
     weights: (N,) non-negative (default equal); samples: segments M of the common grid
@@ -131,8 +135,9 @@ def mean_motion(motions: list[Motion], weights=None, *, space: str = "open",
     for blends); method: 'karcher', or 'linear', the baseline: the weighted average of the
     curves (joint angles, tilt, height) at the aligned times the geodesic mean finds, with
     the same clock; options: the settings (``detail_smoothing_s`` = 0: the geometry on the
-    raw curves, no detail split).  The report's distances are those of the mean to the
-    inputs' movements.
+    raw curves, no detail split); joint_map: joints named by role, for retargeting inputs of
+    other rigs onto the first's skeleton.  The report's distances are those of the mean to
+    the inputs' movements.
     """
     if space not in bl.SPACES:
         raise ValueError(f"space must be one of {bl.SPACES}, not {space!r}")
@@ -142,7 +147,7 @@ def mean_motion(motions: list[Motion], weights=None, *, space: str = "open",
     if not motions:
         raise MocapError("no motions to average")
     w = _weights(weights, len(motions))
-    clips, cuts = clips_for(motions, space, options=options)
+    clips, cuts = clips_for(motions, space, joint_map=joint_map, options=options)
     ref = clips[0]
     closed = ref.closed
     m = samples or (ref.n_frames if closed else ref.n_frames - 1)

@@ -17,6 +17,7 @@ from mocapgeo.cli.common import (
     expand_inputs,
     force_option,
     is_folder,
+    joint_map_option,
     kernels_notice,
     make_folders,
     motion_format,
@@ -179,11 +180,12 @@ def _check_plot(path: str | None) -> None:
 @click.option("--report", "report_path", help="Write a JSON report ('-' = stdout).")
 @click.option("--plot", "plot_path", help="Write a PNG of stick-figure strips: A, blends, B.")
 @click.option("--html", "html_path", help="Write a page playing A, the blends and B in step.")
+@joint_map_option
 @force_option
 @verbosity_options
 def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_choice, fps,
           samples, window_a, window_b, cycles_text, no_foot_fit, report_path, plot_path,
-          html_path, force, quiet, verbose):
+          html_path, joint_map, force, quiet, verbose):
     """Blend motion A into motion B: -s 0 is A, -s 1 is B, -s 0.5 halfway (a walk and a run
     give a jog).
 
@@ -213,9 +215,11 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
                              asf, force)
     make_folders(dsts + [report_path, plot_path, html_path])
     from mocapgeo.blending.blend import blend as run_blend
+    from mocapgeo.body.roles import load_joint_map
     from mocapgeo.io import save
 
     fmts = [fmt] * len(dsts)
+    roles = load_joint_map(joint_map)
     kernels_notice(rep)
     a = _load(a_path, asf)
     b = _load(b_path, asf)
@@ -227,7 +231,7 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
     res = run_blend(a, b, s_run, space=chosen, method="linear" if linear else "geodesic",
                     samples=samples, frame_time=None if fps is None else 1.0 / fps,
                     skeleton=skel, windows=windows, fit_feet=False if no_foot_fit else None,
-                    cycles=cycles)
+                    cycles=cycles, joint_map=roles)
     report = res.report.to_dict()
     ends = res.motions[len(s_list):]
     res.motions[len(s_list):] = []
@@ -300,10 +304,11 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
               "clock the mean finds, root not foot-fitted (as blend --linear).")
 @click.option("--report", "report_path", help="Write a JSON report ('-' = stdout).")
 @click.option("--html", "html_path", help="Write a page playing the mean and the inputs in step.")
+@joint_map_option
 @force_option
 @verbosity_options
 def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, linear,
-         report_path, html_path, force, quiet, verbose):
+         report_path, html_path, joint_map, force, quiet, verbose):
     """The average of several motions (e.g. a typical walk from many takes), each matched
     in time to the others first; -w makes some count more.
 
@@ -319,8 +324,10 @@ def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, li
         raise click.UsageError(f"{len(weights)} weights for {len(paths)} inputs")
     from mocapgeo.blending.blend import auto_space
     from mocapgeo.blending.mean import mean_motion
+    from mocapgeo.body.roles import load_joint_map
     from mocapgeo.io import save
 
+    roles = load_joint_map(joint_map)
     if output and not is_folder(output):
         fmt = motion_format(output, fmt)
     f = (fmt or "bvh").lower()
@@ -342,7 +349,7 @@ def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, li
     res = mean_motion(motions, weights or None, space=chosen, samples=samples,
                       frame_time=None if fps is None else 1.0 / fps,
                       fit_feet=not (no_foot_fit or linear),
-                      method="linear" if linear else "karcher")
+                      method="linear" if linear else "karcher", joint_map=roles)
     save(res.motion, output, f)
     r = res.report.to_dict()
     what = f"{chosen} space{', linear' if linear else ''}"

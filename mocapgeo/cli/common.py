@@ -210,6 +210,13 @@ def asf_option(f):
                         help="Skeleton for AMC inputs (default: the .asf beside each AMC).")(f)
 
 
+def joint_map_option(f):
+    """``--joint-map FILE``: joints named by role where the role finder does not know them."""
+    return click.option("--joint-map", type=click.Path(dir_okay=False), default=None,
+                        help="TSV 'joint<TAB>role' naming joints the role finder does not "
+                        "know (see docs/bodies.md).")(f)
+
+
 def motion_format_option(f):
     """``--format bvh|amc`` -> ``fmt``: the output format (default: from the extension, else bvh)."""
     return click.option("--format", "fmt", type=click.Choice(["bvh", "amc"], case_sensitive=False),

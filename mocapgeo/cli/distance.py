@@ -16,6 +16,7 @@ from mocapgeo.cli.common import (
     expand_inputs,
     force_option,
     jobs_option,
+    joint_map_option,
     keep_going_option,
     kernels_notice,
     make_folders,
@@ -44,9 +45,7 @@ def curve_options(f):
                      "deviation as a fraction of the motion's own period (2 pi RMS angle / RMS "
                      "angular speed), at least the anti-alias filter of --samples; 0 = none "
                      f"[default: 0 for l2, {SMOOTH_DEFAULT:g} for the others and for index].")(f)
-    f = click.option("--joint-map", type=click.Path(dir_okay=False), default=None,
-                     help="TSV 'joint<TAB>role' naming joints the role finder does not know "
-                     "(--features bones; see docs/bodies.md).")(f)
+    f = joint_map_option(f)
     f = click.option("--features", type=click.Choice(["euler", "rotvec", "bones"]),
                      default=None,
                      help="Joint features: the Euler channels as the file has them, each "

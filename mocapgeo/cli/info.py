@@ -11,6 +11,7 @@ from mocapgeo.cli.common import (
     asf_option,
     examples,
     expand_inputs,
+    joint_map_option,
     keep_going_option,
     reporter,
     run_batch,
@@ -80,8 +81,7 @@ def _text(d: dict, verbose: bool) -> str:
     "mocapgeo info 16_15.amc -v                 # and each joint's channels"))
 @click.argument("inputs", nargs=-1, required=True)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON list, one object per file.")
-@click.option("--joint-map", type=click.Path(dir_okay=False), default=None,
-              help="TSV 'joint<TAB>role' naming joints the role finder does not know.")
+@joint_map_option
 @asf_option
 @keep_going_option
 @verbosity_options
