@@ -21,6 +21,7 @@ out again in the AMC's line order.  ``Skeleton.meta`` keeps the whole file in pl
 
 from __future__ import annotations
 
+import math
 import re
 import warnings
 
@@ -49,12 +50,16 @@ UNSUPPORTED_DOFS = {"tx": "translation", "ty": "translation", "tz": "translation
 #: the keys of a bone block and how many values each takes
 BONE_KEYS = ("id", "name", "direction", "length", "axis", "dof", "limits", "bodymass",
              "cofmass")
+_BONE_KEY_SET = frozenset(BONE_KEYS)
 REQUIRED_BONE_KEYS = ("id", "name", "direction", "length", "axis")
 ROOT_NAME = "root"
 #: an ``angle rad`` value beyond a full turn (plus rounding) looks like degrees
 FULL_TURN_RAD = 2 * np.pi + 1e-6
 
-_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
+_DECIMAL = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
+_NUMBER = re.compile(_DECIMAL + r"\Z")
+#: tokens joined by single spaces, each a number: a line checked with one match
+_NUMBER_RUN = re.compile(rf"{_DECIMAL}(?: {_DECIMAL})*\Z")
 _INFINITY = re.compile(r"[+-]?inf\Z", re.IGNORECASE)
 
 
@@ -75,7 +80,11 @@ def _numbers(tokens, n: int, path, line: int, what: str) -> list[float]:
     if len(tokens) != n:
         raise MocapError(f"{what} needs {n} number{'s' if n > 1 else ''}, found {len(tokens)}",
                          path, line)
-    return [number(t, path, line, what) for t in tokens]
+    if _NUMBER_RUN.match(" ".join(tokens)):
+        values = [float(t) for t in tokens]
+        if all(map(math.isfinite, values)):
+            return values
+    return [number(t, path, line, what) for t in tokens]      # names the bad one
 
 
 def _order(token: str, path, line: int, what: str) -> str:
@@ -88,7 +97,22 @@ def _order(token: str, path, line: int, what: str) -> str:
 
 def rotation(order: str, angles, angle_unit: str) -> np.ndarray:
     """(3, 3) matrix of ASF ``angles`` (3,) in ``order`` ('XYZ' = extrinsic xyz = Rz Ry Rx)."""
-    return Rotation.from_euler(order.lower(), angles, degrees=angle_unit == "deg").as_matrix()
+    return rotations([order], [angles], angle_unit)[0]
+
+
+def rotations(orders, angles, angle_unit: str) -> np.ndarray:
+    """(n, 3, 3) matrices of n ASF axis lines: ``orders`` (n,) like 'XYZ', ``angles`` (n, 3).
+
+    One scipy call per distinct order (the same bits as one call per line).
+    """
+    angles = np.asarray(angles, dtype=np.float64).reshape(-1, 3)
+    orders = np.asarray(orders, dtype=str)
+    out = np.empty((len(angles), 3, 3))
+    for order in np.unique(orders):
+        rows = orders == order
+        out[rows] = Rotation.from_euler(str(order).lower(), angles[rows],
+                                        degrees=angle_unit == "deg").as_matrix()
+    return out
 
 
 # -- reading ------------------------------------------------------------------------------------
@@ -120,22 +144,18 @@ def _warn_degree_like_radians(meta: dict, path) -> None:
 
 def parse_asf(text: str, path: str | None = None) -> dict:
     """The ASF's content as plain Python data (the ``meta`` of :func:`read_asf`)."""
-    lines, header = [], []
-    for n, raw in enumerate(text.split("\n"), 1):
-        s = raw.strip()
-        if not s:
-            continue
-        if s.startswith("#"):
-            if not lines:
-                header.append(s)
-            continue
-        lines.append((n, s))
+    stripped = [raw.strip() for raw in text.split("\n")]
+    lines = [(n, s) for n, s in enumerate(stripped, 1) if s and s[0] != "#"]
     if not lines:
         raise MocapError("empty ASF file (no sections)", path, 1 if not text else None)
-    meta = {"asf_header": tuple(header), "asf_units": dict(DEFAULT_UNITS)}
+    header = tuple(s for s in stripped[:lines[0][0] - 1] if s)
+    meta = {"asf_header": header, "asf_units": dict(DEFAULT_UNITS)}
     seen: dict[str, int] = {}
-    pos = 0
-    while pos < len(lines):
+    # where each section starts (a line beginning with ':'), and the end of the last
+    starts = [k for k, (_, s) in enumerate(lines) if s[0] == ":"] + [len(lines)]
+    if starts[0] != 0:
+        starts.insert(0, 0)
+    for pos, end in zip(starts, starts[1:]):
         n, s = lines[pos]
         if not s.startswith(":"):
             raise MocapError(f"expected a section keyword ({', '.join(SECTIONS)}), found "
@@ -148,12 +168,7 @@ def parse_asf(text: str, path: str | None = None) -> dict:
         if kw in seen:
             raise MocapError(f"second {kw} section (the first is on line {seen[kw]})", path, n)
         seen[kw] = n
-        end = pos + 1
-        while end < len(lines) and not lines[end][1].startswith(":"):
-            end += 1
-        body = lines[pos + 1:end]
-        _SECTION_PARSERS[kw](meta, toks[1:], body, path, n)
-        pos = end
+        _SECTION_PARSERS[kw](meta, toks[1:], lines[pos + 1:end], path, n)
     for kw in REQUIRED_SECTIONS:
         if kw not in seen:
             raise MocapError(f"no {kw} section (truncated file?)", path, lines[-1][0])
@@ -261,7 +276,7 @@ def _parse_bonedata(meta, args, body, path, n):
         if bone is None:
             if key != "begin" or len(toks) != 1:
                 raise MocapError(f"expected 'begin' of a bone, found {toks[0]!r}", path, ln)
-            bone, start, limits_open = {}, ln, False
+            bone, start, limits_open = {"_lines": {}}, ln, False
             continue
         if key == "end" and len(toks) == 1:
             _finish_bone(bone, start, ln, path, meta["asf_units"]["angle"])
@@ -280,12 +295,12 @@ def _parse_bonedata(meta, args, body, path, n):
             bone["limits"].extend(_limit_pairs(s, path, ln))
             continue
         limits_open = False
-        if key not in BONE_KEYS:
+        if key not in _BONE_KEY_SET:
             raise MocapError(f"unknown bone keyword {toks[0]!r} (known: {', '.join(BONE_KEYS)})",
                              path, ln)
         if key in bone:
             raise MocapError(f"bone keyword {key!r} given twice in one bone", path, ln)
-        bone.setdefault("_lines", {})[key] = ln
+        bone["_lines"][key] = ln
         vals = toks[1:]
         if key == "id":
             if len(vals) != 1 or not (vals[0].isascii() and vals[0].isdigit()):
@@ -459,6 +474,8 @@ def skeleton_from_meta(meta: dict, path: str | None = None) -> Skeleton:
     parent_of = {c: row[0] for row in meta["hierarchy"] for c in row[1:]}
     has_children = {row[0] for row in meta["hierarchy"]}
 
+    axes = rotations([root["axis"]] + [bones[name]["axis_order"] for name in order],
+                     [root["orientation"]] + [bones[name]["axis"] for name in order], unit)
     channels: list[Channel] = []
     root_cols = []
     for t in root["order"]:
@@ -467,18 +484,17 @@ def skeleton_from_meta(meta: dict, path: str | None = None) -> Skeleton:
     joints = [Joint(ROOT_NAME, -1, np.asarray(root["position"], dtype=np.float64),
                     channels=root_cols,
                     euler="".join(t[1].lower() for t in root["order"] if t[0] == "R"),
-                    axis=rotation(root["axis"], root["orientation"], unit))]
-    for name in order:
+                    axis=axes[0])]
+    for k, name in enumerate(order, 1):
         b = bones[name]
         cols = []
         for d in b["dof"]:
             cols.append(len(channels))
-            channels.append(Channel(index[name], "rotation", d[1]))
+            channels.append(Channel(k, "rotation", d[1]))
         p = parent_of[name]
         offset = np.zeros(3) if p == ROOT_NAME else bone_vector(bones[p])
         joints.append(Joint(name, index[p], offset, channels=cols,
-                            euler="".join(d[1] for d in b["dof"]),
-                            axis=rotation(b["axis_order"], b["axis"], unit),
+                            euler="".join(d[1] for d in b["dof"]), axis=axes[k],
                             end_site=None if name in has_children else bone_vector(b)))
     meta = dict(meta)
     if path is not None:
