@@ -40,11 +40,13 @@ ROOT_ORDER = "YXZ"
 #: one turn in degrees: the period of unwrapping angles copied from a non-BVH source
 FULL_TURN_DEG = 360.0
 _AXES = "XYZ"
+_EYE = np.eye(3)
 _CYCLIC = {"XYZ", "YZX", "ZXY"}
 
 
 def _is_identity(m: np.ndarray) -> bool:
-    return bool(np.array_equal(m, np.eye(3)))
+    """Whether the (3, 3) ``m`` is exactly the identity."""
+    return bool((m == _EYE).all())
 
 
 def complete_order(axes: str) -> tuple[str, list[int]]:
@@ -134,34 +136,35 @@ def synthetic_end_site(skeleton: Skeleton, joint: int, height: float | None = No
     return np.array([0.0, END_SITE_FRACTION * height, 0.0])
 
 
-def _common_order(skeleton: Skeleton) -> str:
-    orders = Counter(rotation_order(j, skeleton.source_format) for j in skeleton.joints
-                     if j.euler)
-    return max(sorted(orders), key=orders.get) if orders else DEFAULT_ORDER
+def _common_order(orders: list[str | None]) -> str:
+    """The most frequent of the joints' ``orders`` (None: a joint without rotations)."""
+    counts = Counter(o for o in orders if o is not None)
+    return max(sorted(counts), key=counts.get) if counts else DEFAULT_ORDER
 
 
-def _rotation_values(motion: Motion, index: int, default: str) -> tuple[str, np.ndarray]:
-    """(order, (F, 3) degrees) of joint ``index`` in normalised form."""
+def _rotation_values(motion: Motion, index: int, order: str | None, default: str
+                     ) -> tuple[str, np.ndarray, list[int]]:
+    """(order, (F, 3) degrees, copied columns) of joint ``index`` in normalised form, given
+    its :func:`rotation_order` (None without rotation channels).  The copied columns hold
+    the file's values as they are: a caller converting from a non-BVH source unwraps them."""
     sk = motion.skeleton
     j = sk.joints[index]
-    cols = [c for c in j.channels if sk.channels[c].kind == "rotation"]
     F = motion.n_frames
     out = np.zeros((F, 3))
-    if not cols:
-        return default, out
-    order = rotation_order(j, sk.source_format)
+    if order is None:
+        return default, out, []
+    cols = [c for c in j.channels if sk.channels[c].kind == "rotation"]
     seq = j.euler.upper()[::-1] if j.euler.islower() else j.euler.upper()
-    if _is_identity(j.axis) and order == complete_order(seq)[0]:
+    full, slots = complete_order(seq)
+    if _is_identity(j.axis) and order == full:
         values = motion.frames[:, cols]
         if sk.angle_unit == "rad":
             values = np.rad2deg(values)
         if j.euler.islower():
             values = values[:, ::-1]
-        if sk.source_format != "bvh":
-            values = np.unwrap(values, axis=0, period=FULL_TURN_DEG)
-        out[:, complete_order(seq)[1]] = values
-        return order, out
-    return order, np.rad2deg(euler_angles(local_rotations(motion, index), order))
+        out[:, slots] = values
+        return order, out, slots
+    return order, np.rad2deg(euler_angles(local_rotations(motion, index), order)), []
 
 
 def depth_first(skeleton: Skeleton) -> list[int]:
@@ -210,10 +213,14 @@ def to_bvh(motion: Motion) -> Motion:
     if is_normalised(sk):
         return motion
     F = motion.n_frames
-    default = _common_order(sk)
+    orders = [rotation_order(j, sk.source_format)
+              if any(sk.channels[c].kind == "rotation" for c in j.channels) else None
+              for j in sk.joints]
+    default = _common_order(orders)
     joints: list[Joint] = []
     channels: list[Channel] = []
     columns: list[np.ndarray] = []
+    copied: list[int] = []            # columns holding the file's own angles
     order = depth_first(sk)
     new_index = {old: new for new, old in enumerate(order)}
     has_children = {j.parent for j in sk.joints}
@@ -222,21 +229,24 @@ def to_bvh(motion: Motion) -> Motion:
         j = sk.joints[i]
         pos = {sk.channels[c].axis: motion.frames[:, c] for c in j.channels
                if sk.channels[c].kind == "position"}
-        values = np.column_stack([pos.get(a, np.full(F, j.offset[k]))
-                                  for k, a in enumerate("xyz")])
         offset = j.offset
-        keep_position = i == 0 or (pos and np.any(values != values[:1]))
+        keep_position = i == 0
+        if pos or keep_position:
+            values = np.column_stack([pos.get(a, np.full(F, j.offset[k]))
+                                      for k, a in enumerate("xyz")])
+            keep_position = keep_position or bool(np.any(values != values[:1]))
         if keep_position:
             offset = np.zeros(3)
         elif pos:
             offset = values[0]
-        seq, rot = _rotation_values(motion, i, default)
+        seq, rot, slots = _rotation_values(motion, i, orders[i], default)
         idx = []
         if keep_position:
             for a in "xyz":
                 idx.append(len(channels))
                 channels.append(Channel(n, "position", a))
             columns.append(values)
+        copied += [len(channels) + k for k in slots]
         for a in seq:
             idx.append(len(channels))
             channels.append(Channel(n, "rotation", a.lower()))
@@ -250,4 +260,7 @@ def to_bvh(motion: Motion) -> Motion:
         joints.append(Joint(j.name, parent, offset, tuple(idx), seq, end_site=end))
     skeleton = Skeleton(tuple(joints), tuple(channels), angle_unit="deg", source_format="bvh",
                         meta=dict(sk.meta))
-    return Motion(skeleton, np.column_stack(columns), motion.frame_time, motion.source)
+    frames = np.column_stack(columns)
+    if sk.source_format != "bvh" and copied:
+        frames[:, copied] = np.unwrap(frames[:, copied], axis=0, period=FULL_TURN_DEG)
+    return Motion(skeleton, frames, motion.frame_time, motion.source)

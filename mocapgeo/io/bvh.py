@@ -34,8 +34,11 @@ _COUNT = re.compile(r"[0-9]+")
 _NON_FINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
 _FRAMES = re.compile(r"frames\s*:\s*(.*)", re.IGNORECASE)
 _FRAME_TIME = re.compile(r"frame\s+time\s*:\s*(.*)", re.IGNORECASE)
-#: indentation of the written hierarchy
+#: indentation of the written hierarchy, one per level ...
 INDENT = "\t"
+#: ... down to this depth; deeper joints are written at this indentation, so that the text
+#: stays linear in the number of joints (readers go by the braces)
+MAX_INDENT = 32
 
 
 # ---------------------------------------------------------------------------------------------
@@ -367,7 +370,8 @@ def write_bvh(motion: Motion) -> str:
 
     Root OFFSET 0 0 0 with Xposition Yposition Zposition and 3 rotations; 3 rotation channels
     on every other joint (plus all 3 positions, OFFSET 0, where a joint's position varies);
-    an End Site on every leaf; numbers in shortest round-trip form.
+    an End Site on every leaf; numbers in shortest round-trip form; one tab of indentation a
+    level, joints deeper than ``MAX_INDENT`` levels written at that depth.
     """
     m = to_bvh(motion)
     sk = m.skeleton
@@ -382,7 +386,7 @@ def write_bvh(motion: Motion) -> str:
     while todo:
         what, i, depth = todo.pop()
         j = sk.joints[i]
-        pad = INDENT * depth
+        pad = INDENT * min(depth, MAX_INDENT)
         inner = pad + INDENT
         if what == "close":
             if j.end_site is not None:
