@@ -221,7 +221,8 @@ def with_column_order(skeleton: Skeleton, order: list[int], angle_unit: str) -> 
             cols.append(len(channels))
             channels.append(skeleton.channels[c])
         new_cols[j] = cols
-    joints = tuple(replace(jt, channels=new_cols.get(i, ())) for i, jt in
+    joints = tuple(jt if jt.channels == tuple(new_cols.get(i, ())) else
+                   replace(jt, channels=new_cols.get(i, ())) for i, jt in
                    enumerate(skeleton.joints))
     return replace(skeleton, joints=joints, channels=tuple(channels), angle_unit=angle_unit)
 
