@@ -1,22 +1,34 @@
-"""Benchmark of the hostile sizes: how reading and converting scale with a skeleton's size.
+"""Benchmark of the hostile sizes: reading and converting skeletons of 10,000 to 20,000 joints.
 
-Two generated inputs (in a temporary folder, never committed), each at sizes n, 2n, 4n, ...:
+Generated inputs (in a temporary folder, never committed), each with 3 frames:
 
-- an ASF whose n bones form one chain (root -> b0 -> b1 -> ...), read by ``load_skeleton``
-  (the hierarchy check walks each bone once: linear);
-- a BVH of n joints under the root, each a leaf with no End Site, read, normalised by
-  ``to_bvh`` and written (each leaf's End Site from one skeleton height: linear).
+- ``ASF chain``: the sample's ASF header with n bones in one chain (root -> b0 -> b1 -> ...)
+  and an AMC of them;
+- ``BVH chain``: n joints, each the child of the one before, an End Site at the end;
+- ``BVH leaves``: n - 1 joints under one joint, each a leaf with zero offset and no End Site
+  (the End Sites that ``to_bvh`` adds need the skeleton's height: one forward kinematics);
+- the baseline, measured in the same run: the sample take ``16_15.amc`` (31 joints) cut to its
+  first 3 frames, as AMC and as the BVH ``write_bvh`` makes of it.
 
-Printed for each size: the best of ``--repeat`` times (one core) and the ratio to the size
-before it (2.0 = linear, 4.0 = quadratic), all measured in this run.
+Steps, each the best of ``--repeat`` (CPU seconds, one BLAS thread, as the command line runs):
+``read`` (``load``: parse, checks, skeleton, frames), ``info`` (read + the summary ``mocapgeo
+info`` prints), ``convert`` (read + ``to_bvh`` + the BVH text).  Printed per case: seconds,
+microseconds per joint, and that cost over the baseline's per joint in the same format (1.0 = as
+cheap per joint as the 31-joint sample).  Then the same cases as whole ``mocapgeo info`` / ``convert`` runs in
+fresh Pythons (CPU of the child, start-up and imports included), and the scaling of ``read``
+with n (each size's time over the one before: 2.0 when n doubles = linear).
 
-    .venv/bin/python bench/hostile.py [--sizes 1000 2000 4000 8000] [--repeat 3] [--out FILE]
+    .venv/bin/python bench/hostile.py [--chain 10000] [--bvh 20000] [--repeat 3] [--results]
+
+``--results`` writes the tables to docs/results/hostile.md.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
+import subprocess
 import sys
 import tempfile
 import time
@@ -25,9 +37,18 @@ from mocapgeo.threads import single_blas_thread
 
 single_blas_thread()              # one BLAS thread, as the command line runs (before numpy)
 
-from _paths import ROOT, SAMPLES, append_lines
+from _paths import ROOT, SAMPLES
 
 sys.path.insert(0, str(ROOT))
+
+from mocapgeo.body.convert import to_bvh
+from mocapgeo.cli.info import describe
+from mocapgeo.io import dumps, load
+
+RESULTS = ROOT / "docs" / "results" / "hostile.md"
+#: frames of every generated take and of the cut baseline
+FRAMES = 3
+BASELINE_TAKE = SAMPLES / "16_15.amc"
 
 
 def chain_asf(n: int) -> str:
@@ -40,59 +61,161 @@ def chain_asf(n: int) -> str:
     return head + ":bonedata\n" + bones + ":hierarchy\n  begin\n" + chain + "  end\n"
 
 
-def leaves_bvh(n: int) -> str:
-    """A BVH of n leaf joints (zero offset, no End Site) under the root, two frames."""
+def chain_amc(n: int) -> str:
+    """FRAMES frames of the chain's root and n bones."""
+    out = [":FULLY-SPECIFIED", ":DEGREES"]
+    for f in range(1, FRAMES + 1):
+        out += [str(f), "root 0 0 0 0 0 0"] + [f"b{i} {(i * f) % 7}" for i in range(n)]
+    return "\n".join(out) + "\n"
+
+
+def bvh(n: int, shape: str) -> str:
+    """A BVH of n joints (``chain`` or ``leaves``, see the module), FRAMES frames."""
+    rot = "CHANNELS 3 Zrotation Xrotation Yrotation"
     out = ["HIERARCHY", "ROOT Hips", "{", "\tOFFSET 0 0 0",
-           "\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
-           "\tJOINT Spine", "\t{", "\t\tOFFSET 0 1 0", "\t\tCHANNELS 3 Zrotation Xrotation "
-           "Yrotation"]
-    for i in range(n):
-        out += [f"\t\tJOINT j{i}", "\t\t{", "\t\t\tOFFSET 0 0 0",
-                "\t\t\tCHANNELS 3 Zrotation Xrotation Yrotation", "\t\t}"]
-    out += ["\t}", "}", "MOTION", "Frames: 2", "Frame Time: 0.0083333"]
-    row = " ".join(["0"] * (9 + 3 * n))
-    return "\n".join(out + [row, row]) + "\n"
+           "\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"]
+    if shape == "chain":
+        for i in range(n - 1):
+            out += [f"JOINT j{i}", "{", "OFFSET 0 1 0", rot]
+        out += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * n
+    else:
+        out += ["\tJOINT Spine", "\t{", "\t\tOFFSET 0 1 0", "\t\t" + rot]
+        for i in range(n - 2):
+            out += [f"\t\tJOINT j{i}", "\t\t{", "\t\t\tOFFSET 0 0 0", "\t\t\t" + rot, "\t\t}"]
+        out += ["\t}", "}"]
+    out += ["MOTION", f"Frames: {FRAMES}", "Frame Time: 0.0083333"]
+    out += [" ".join(str((k * f) % 5) for k in range(3 * n + 3)) for f in range(FRAMES)]
+    return "\n".join(out) + "\n"
 
 
-def best(fn, repeat: int) -> float:
-    times = []
+def baseline_files(folder: str) -> tuple[str, str]:
+    """(AMC, BVH) of the sample take cut to FRAMES frames, beside a copy of its ASF."""
+    lines = BASELINE_TAKE.read_text().split("\n")
+    cut = lines.index(str(FRAMES + 1))
+    amc = os.path.join(folder, "sample.amc")
+    with open(amc, "w", encoding="utf-8") as fh:
+        fh.write("\n".join(lines[:cut]) + "\n")
+    with open(os.path.join(folder, "sample.asf"), "w", encoding="utf-8") as fh:
+        fh.write((SAMPLES / "16.asf").read_text())
+    bvh_path = os.path.join(folder, "sample.bvh")
+    with open(bvh_path, "w", encoding="utf-8") as fh:
+        fh.write(dumps(load(amc, asf=os.path.join(folder, "sample.asf")), "bvh"))
+    return amc, bvh_path
+
+
+def cpu(fn, repeat: int) -> float:
+    """Best CPU seconds of ``repeat`` calls of ``fn``."""
+    best = float("inf")
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = time.process_time()
         fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+        best = min(best, time.process_time() - t)
+    return best
 
 
-def main() -> None:
+def steps(path: str, asf: str | None) -> dict:
+    """The timed steps of one input (see the module)."""
+    return {
+        "read": lambda: load(path, asf=asf),
+        "info": lambda: describe(load(path, asf=asf), path, asf),
+        "convert": lambda: dumps(to_bvh(load(path, asf=asf)), "bvh"),
+    }
+
+
+def child_cpu(args: list[str], cwd: str) -> float:
+    """CPU seconds (user + system) of ``python -m mocapgeo ARGS`` in a fresh process."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    subprocess.run([sys.executable, "-m", "mocapgeo", *args], cwd=cwd, check=True,
+                   capture_output=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 2000, 4000, 8000])
+    ap.add_argument("--chain", type=int, default=10_000, help="bones of the ASF chain")
+    ap.add_argument("--bvh", type=int, default=20_000, help="joints of the big BVHs")
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--out", help="Append the result lines to this file.")
-    args = ap.parse_args()
+    ap.add_argument("--results", action="store_true", help=f"write {RESULTS.relative_to(ROOT)}")
+    args = ap.parse_args(argv)
 
-    from mocapgeo.body.convert import to_bvh
-    from mocapgeo.io import dumps, load, load_skeleton
-
-    lines = []
     with tempfile.TemporaryDirectory() as tmp:
-        for label, make, work in [
-            ("ASF chain read", chain_asf, lambda p: load_skeleton(p)),
-            ("BVH leaves read + to_bvh + write", leaves_bvh,
-             lambda p: dumps(to_bvh(load(p)), "bvh")),
-        ]:
+        def put(name: str, text: str) -> str:
+            path = os.path.join(tmp, name)
+            with open(path, "w", encoding="utf-8") as fh:
+                fh.write(text)
+            return path
+
+        sample_amc, sample_bvh = baseline_files(tmp)
+        sample_asf = os.path.join(tmp, "sample.asf")
+        chain = put("chain.amc", chain_amc(args.chain))
+        chain_sk = put("chain.asf", chain_asf(args.chain))
+        cases = [
+            (f"sample 16_15.amc ({FRAMES} frames)", sample_amc, sample_asf),
+            (f"sample as BVH ({FRAMES} frames)", sample_bvh, None),
+            (f"ASF chain, {args.chain} bones", chain, chain_sk),
+            (f"BVH chain, {args.bvh} joints", put("chain.bvh", bvh(args.bvh, "chain")), None),
+            (f"BVH leaves, {args.bvh} joints", put("leaves.bvh", bvh(args.bvh, "leaves")),
+             None),
+        ]
+        table = ["| input | joints | step | CPU s | us per joint | per joint / sample's |",
+                 "| --- | ---: | --- | ---: | ---: | ---: |"]
+        base: dict[str, float] = {}
+        for label, path, asf in cases:
+            joints = len(load(path, asf=asf).skeleton.joints)
+            for step, fn in steps(path, asf).items():
+                t = cpu(fn, args.repeat)
+                per = t / joints
+                kind = (os.path.splitext(path)[1], step)
+                if label.startswith("sample"):
+                    base[kind] = per
+                ratio = per / base[kind]
+                table.append(f"| {label} | {joints} | {step} | {t:.3f} | {per * 1e6:.1f} | "
+                             f"{ratio:.2f} |")
+                print(table[-1], flush=True)
+
+        fresh = ["| command | CPU s |", "| --- | ---: |"]
+        empty = min(child_cpu(["--version"], tmp) for _ in range(args.repeat))
+        fresh.append(f"| mocapgeo --version (start-up and imports) | {empty:.2f} |")
+        commands = [
+            ["info", "sample.amc", "--asf", "sample.asf"],
+            ["info", "chain.amc", "--asf", "chain.asf"],
+            ["convert", "chain.amc", "--asf", "chain.asf", "-o", "out.bvh"],
+            ["info", "chain.bvh"], ["convert", "chain.bvh", "-o", "out.bvh"],
+            ["info", "leaves.bvh"], ["convert", "leaves.bvh", "-o", "out.bvh"],
+        ]
+        for cmd in commands:
+            t = min(child_cpu(cmd, tmp) for _ in range(args.repeat))
+            fresh.append(f"| mocapgeo {' '.join(cmd)} | {t:.2f} |")
+            print(fresh[-1], flush=True)
+
+        scaling = ["| input | n | read CPU s | over the size before |", "| --- | ---: | ---: | ---: |"]
+        for label, make in [("ASF chain", None), ("BVH leaves", "leaves")]:
             before = None
-            for n in args.sizes:
-                path = os.path.join(tmp, f"x{n}.{'asf' if 'ASF' in label else 'bvh'}")
-                with open(path, "w", encoding="utf-8") as fh:
-                    fh.write(make(n))
-                t = best(lambda p=path: work(p), args.repeat)
-                ratio = "" if before is None else f"  x{t / before:.2f} for x{n / prev:g} n"
-                lines.append(f"{label}: n = {n}: {t:.3f} s{ratio}")
-                print(lines[-1], flush=True)
-                before, prev = t, n
-    if args.out:
-        append_lines(args.out, lines)
+            for n in (args.chain // 4, args.chain // 2, args.chain):
+                if make is None:
+                    path, asf = put(f"c{n}.amc", chain_amc(n)), put(f"c{n}.asf", chain_asf(n))
+                else:
+                    path, asf = put(f"l{n}.bvh", bvh(n, make)), None
+                t = cpu(lambda p=path, a=asf: load(p, asf=a), args.repeat)
+                ratio = "" if before is None else f"{t / before:.2f}"
+                scaling.append(f"| {label} | {n} | {t:.3f} | {ratio} |")
+                print(scaling[-1], flush=True)
+                before = t
+
+    text = "\n".join([
+        "# Hostile sizes: 10,000-bone chains and 20,000-joint BVHs", "",
+        (f"Measured by `bench/hostile.py` (CPU seconds, best of {args.repeat}; {FRAMES} frames "
+         "each; the baseline is the 31-joint sample, measured in the same run)."), "",
+        "In this process:", "", *table, "",
+        "Whole command lines, each in a fresh Python:", "", *fresh, "",
+        "Reading as the size doubles (2.0 = linear):", "", *scaling, ""])
+    print(text)
+    if args.results:
+        RESULTS.parent.mkdir(parents=True, exist_ok=True)
+        RESULTS.write_text(text)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

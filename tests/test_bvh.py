@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from mocapgeo.errors import MocapError
 from mocapgeo.io import load, read_text
-from mocapgeo.io.bvh import format_rows, read_bvh, write_bvh
+from mocapgeo.io.bvh import MAX_INDENT, format_rows, read_bvh, write_bvh
 from mocapgeo.io.numbers import fmt, fmt_row
 from mocapgeo.body.convert import to_bvh
 from mocapgeo.body.kinematics import skeleton_height, world_positions
@@ -266,8 +266,13 @@ def test_deep_hierarchy_has_no_recursion_limit():
     text += ["}"] * depth + ["MOTION", "Frames: 1", "Frame Time: 1", " ".join(["1"] * depth)]
     m = read("\n".join(text))
     assert len(m.skeleton.joints) == depth
-    back = read(write_bvh(m))
+    written = write_bvh(m)
+    back = read(written)
     assert back.skeleton.names == m.skeleton.names
+    assert [j.parent for j in back.skeleton.joints] == [j.parent for j in m.skeleton.joints]
+    # indentation stops growing (the text stays linear in the joints); braces still nest
+    tabs = max(len(line) - len(line.lstrip("\t")) for line in written.splitlines())
+    assert tabs == MAX_INDENT + 2                  # End Site OFFSET under the deepest joint
 
 
 # -- strictness -----------------------------------------------------------------------------------

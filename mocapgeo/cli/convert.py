@@ -110,15 +110,21 @@ def convert(inputs, output, fmt, asf, jobs, keep_going, force, quiet, verbose):
     if workers <= 1:
         status = run_batch(paths, work, rep, keep_going)
     else:
-        from concurrent.futures import ProcessPoolExecutor
+        from mocapgeo.cli.main import show_mocap_warnings
+        from mocapgeo.library.workers import stop_pool, worker_pool
 
-        with ProcessPoolExecutor(workers) as pool:
+        pool = worker_pool(workers, show_mocap_warnings)
+        try:
             for (path, dst, _, _), err in zip(jobs_list, pool.map(_convert_job, jobs_list)):
                 if err is None:
                     done.append(path)
                     rep.detail(f"{path} -> {dst}")
                 else:
                     rep.error(err)
+        except BaseException:
+            stop_pool(pool)           # interrupted: the files in flight are not waited for
+            raise
+        pool.shutdown(wait=True)
         status = 1 if rep.failures else 0
     if output != "-":
         rep.note(f"mocapgeo: converted {len(done)} of {len(paths)} file(s) to {fmt.upper()}")

@@ -176,16 +176,19 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
     reports: list[dict] = []
     outcomes = []
     if workers > 1:
-        from concurrent.futures import ProcessPoolExecutor
+        from mocapgeo.cli.main import show_mocap_warnings
+        from mocapgeo.library.workers import stop_pool, worker_pool
 
-        pool = ProcessPoolExecutor(workers)
+        pool = worker_pool(workers, show_mocap_warnings)
         try:
             for outcome in pool.map(_process_entry, tasks):
                 outcomes.append(outcome)
                 if outcome[1] is not None and not keep_going:
                     break  # inputs not yet started are cancelled below
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+        except BaseException:
+            stop_pool(pool)           # interrupted: the inputs in flight are not waited for
+            raise
+        pool.shutdown(wait=True, cancel_futures=True)
     else:
         for t in tasks:
             outcomes.append(_process_entry(t))

@@ -133,7 +133,7 @@ def main(argv=None):
     debug = "--debug" in (sys.argv[1:] if argv is None else argv)
     if threading.current_thread() is threading.main_thread():   # signals reach it only
         signal.signal(signal.SIGTERM, _raise_terminated)
-    _show_mocap_warnings()
+    show_mocap_warnings()
     try:
         rv = cli.main(args=argv, prog_name="mocapgeo", standalone_mode=False)
     except click.exceptions.Abort as e:   # click's form of a KeyboardInterrupt (or EOF)
@@ -182,7 +182,7 @@ def main(argv=None):
     sys.exit(rv if isinstance(rv, int) else 0)
 
 
-def _show_mocap_warnings() -> None:
+def show_mocap_warnings() -> None:
     """Show :class:`MocapWarning` as one line ``mocapgeo: warning: ...`` on stderr (each
     message once); other warnings as Python shows them."""
     import warnings

@@ -9,10 +9,8 @@ value never depends on the executor, ``jobs`` or the block it was in.
 
 from __future__ import annotations
 
-import multiprocessing
-import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -20,7 +18,7 @@ from threadpoolctl import threadpool_limits
 from mocapgeo.library import dask_backend
 from mocapgeo.library.dataset import CurveSet, metric_data
 from mocapgeo.library.pairs import block_size, canonical, pair_block
-from mocapgeo.library.workers import start_worker, stop_pool
+from mocapgeo.library.workers import stop_pool, worker_pool
 from mocapgeo.threads import BLAS_THREADS
 
 #: rough seconds per pair at M = 100 on one core (bench/matrix.py), to decide on a pool
@@ -31,8 +29,7 @@ POOL_MIN_SECONDS = 2.0
 _WORKER: dict = {}
 
 
-def _init_worker(prepared, metric: str, main_pid: int) -> None:
-    start_worker(main_pid)
+def _init_worker(prepared, metric: str) -> None:
     threadpool_limits(BLAS_THREADS)  # for library callers too, whose environment may not say
     _WORKER["prepared"] = prepared
     _WORKER["metric"] = metric
@@ -105,9 +102,7 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts,
         for rows in blocks:
             finish(rows, pair_block(prepared, canon[rows], opts.metric))
         return values
-    ctx = multiprocessing.get_context("forkserver" if os.name == "posix" else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
-                             initargs=(prepared, opts.metric, os.getpid())) as pool:
+    with worker_pool(workers, _init_worker, (prepared, opts.metric)) as pool:
         try:
             futures = {pool.submit(_worker_block, canon[rows]): rows for rows in blocks}
             for fut in as_completed(futures):

@@ -2,28 +2,91 @@
 
 A ``-j`` pool must not outlive its parent: a batch scheduler's SIGTERM, a Ctrl-C or a SIGKILL
 of the parent would otherwise leave the workers (and the forkserver) running, holding the
-caller's stdout and stderr open.  Three measures:
+caller's stdout and stderr open.  Every ``-j`` pool is made by :func:`worker_pool`, with
+three measures:
 
 - :func:`start_worker` (the pool's initializer) makes a worker ignore SIGINT (the parent
   handles Ctrl-C and stops the pool), asks the kernel to SIGKILL it when its parent process
   dies (``PR_SET_PDEATHSIG`` on Linux), and starts a watchdog thread that ends it once the run's
   main process is gone (every platform; it also covers the forkserver outliving that process);
-- :func:`stop_pool` cancels the queued blocks and terminates the workers, instead of waiting
-  for the blocks in flight, when the parent is interrupted;
-- finished blocks are stored by the parent as they come (the pair cache), so a rerun resumes.
+- :func:`stop_pool` cancels the queued tasks and terminates the workers, instead of waiting
+  for the tasks in flight, when the parent is interrupted; a worker's SIGTERM unwinds the task
+  it runs (so an output it was writing leaves no temporary file) and ends the worker;
+- finished work is kept by the parent as it comes (the distance pairs in their cache), so a
+  rerun resumes.
 """
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import signal
 import sys
 import threading
+from concurrent.futures import ProcessPoolExecutor
 
 #: seconds between two looks of a worker's watchdog at the run's main process
 WATCHDOG_SECONDS = 0.5
 #: prctl(2) option: the signal a process receives when its parent dies (linux/prctl.h)
 PR_SET_PDEATHSIG = 1
+
+
+#: exit status of a worker ended by SIGTERM (128 + the signal number)
+EXIT_TERMINATED = 128 + signal.SIGTERM
+
+
+class _Pool(ProcessPoolExecutor):
+    """A ProcessPoolExecutor whose tasks run under :func:`_run_task`."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        return super().submit(_run_task, fn, *args, **kwargs)
+
+
+def worker_pool(workers: int, initializer=None, initargs: tuple = ()) -> ProcessPoolExecutor:
+    """A pool of ``workers`` processes (forkserver on POSIX, else spawn) that end with this run
+    (see the module): each worker runs :func:`start_worker`, then ``initializer(*initargs)``
+    if given.  Functions and arguments must be picklable (module-level functions)."""
+    ctx = multiprocessing.get_context("forkserver" if os.name == "posix" else "spawn")
+    return _Pool(max_workers=workers, mp_context=ctx, initializer=_start,
+                 initargs=(os.getpid(), initializer, initargs))
+
+
+def _start(main_pid: int, initializer, initargs: tuple) -> None:
+    start_worker(main_pid)
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    if initializer is not None:
+        initializer(*initargs)
+
+
+#: this worker's state: running a task, told to stop (mutated here only)
+_STATE = {"task": False, "stopping": False}
+
+
+class _Stopped(BaseException):
+    """Raised in a worker's task by SIGTERM, to unwind it."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    _STATE["stopping"] = True
+    if _STATE["task"]:
+        raise _Stopped()
+    os._exit(EXIT_TERMINATED)
+
+
+def _run_task(fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` in a worker; once SIGTERM has unwound it, the worker ends (an
+    interrupted task's result is of no use, and the next task must not start)."""
+    if _STATE["stopping"]:
+        os._exit(EXIT_TERMINATED)
+    _STATE["task"] = True
+    try:
+        return fn(*args, **kwargs)
+    except BaseException:
+        if _STATE["stopping"]:
+            os._exit(EXIT_TERMINATED)
+        raise
+    finally:
+        _STATE["task"] = False
 
 
 def start_worker(main_pid: int) -> None:

@@ -159,23 +159,79 @@ def test_stdout_on_a_full_device_is_a_one_line_error(lib):
 
 # -- sizes --------------------------------------------------------------------------------------
 
-def test_a_10000_bone_chain_is_read_within_the_bounds(tmp_path):
-    """The hierarchy check walks each bone once, so a long chain costs linear time."""
+#: bones of the chain ASF, joints of the big BVHs
+CHAIN_BONES = 10_000
+BVH_JOINTS = 20_000
+
+
+def _chain_take(folder, n: int = CHAIN_BONES) -> None:
+    """``chain.asf`` (the sample's header, n bones in one chain) and ``chain_01.amc`` (2
+    frames) in ``folder``."""
     text = (SAMPLES / "16.asf").read_text()
     head = text[:text.index(":bonedata")]
-    n = 10_000
     bones = "".join(f"  begin\n     id {i + 1}\n     name b{i}\n     direction 0 1 0\n"
                     f"     length 1\n     axis 0 0 0 XYZ\n    dof rx\n  end\n" for i in range(n))
     chain = "  root b0\n" + "".join(f"  b{i} b{i + 1}\n" for i in range(n - 1))
-    (tmp_path / "chain.asf").write_text(head + ":bonedata\n" + bones + ":hierarchy\n  begin\n"
-                                        + chain + "  end\n")
-    values = "".join(f"b{i} 0\n" for i in range(n))
-    (tmp_path / "chain_01.amc").write_text(":FULLY-SPECIFIED\n:DEGREES\n"
-                                           + "".join(f"{k}\nroot 0 0 0 0 0 0\n{values}"
-                                                     for k in (1, 2)))
+    (folder / "chain.asf").write_text(head + ":bonedata\n" + bones + ":hierarchy\n  begin\n"
+                                      + chain + "  end\n")
+    values = "".join(f"b{i} {i % 7}\n" for i in range(n))
+    (folder / "chain_01.amc").write_text(":FULLY-SPECIFIED\n:DEGREES\n"
+                                         + "".join(f"{k}\nroot 0 0 0 0 0 0\n{values}"
+                                                   for k in (1, 2)))
+
+
+def _big_bvh(n: int, shape: str) -> str:
+    """A BVH of n joints, 2 frames: ``chain`` (each joint the child of the one before, an End
+    Site at the end) or ``leaves`` (n - 1 leaves without End Site under the root, zero
+    offsets: each needs a synthetic End Site from the skeleton's height)."""
+    rot = "CHANNELS 3 Zrotation Xrotation Yrotation"
+    out = ["HIERARCHY", "ROOT Hips", "{", "OFFSET 0 0 0",
+           "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"]
+    if shape == "chain":
+        for i in range(n - 1):
+            out += [f"JOINT j{i}", "{", "OFFSET 0 1 0", rot]
+        out += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * n
+    else:
+        for i in range(n - 1):
+            out += [f"JOINT j{i}", "{", "OFFSET 0 0 0", rot, "}"]
+        out += ["}"]
+    row = " ".join(str(k % 5) for k in range(3 * n + 3))
+    return "\n".join(out + ["MOTION", "Frames: 2", "Frame Time: 0.0083333", row, row]) + "\n"
+
+
+def test_a_10000_bone_chain_is_read_within_the_bounds(tmp_path):
+    """The hierarchy check walks each bone once, so a long chain costs linear time."""
+    _chain_take(tmp_path)
     r = run("info", "--json", "chain_01.amc", "--asf", "chain.asf", cwd=tmp_path)
     assert r.returncode == 0, r.stderr.decode()[-2000:]
-    assert json.loads(r.stdout)[0]["n_joints"] == n + 1
+    assert json.loads(r.stdout)[0]["n_joints"] == CHAIN_BONES + 1
+
+
+def test_a_10000_bone_chain_converts_to_bvh_within_the_bounds(tmp_path):
+    """Converting builds the skeleton and the BVH a joint at a time, and the written text
+    stays linear in the joints (indentation stops growing)."""
+    _chain_take(tmp_path)
+    r = run("convert", "chain_01.amc", "-o", "chain.bvh", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr.decode()[-2000:]
+    source, written = load(str(tmp_path / "chain_01.amc")), load(str(tmp_path / "chain.bvh"))
+    assert written.skeleton.names == source.skeleton.names
+    assert written.n_frames == source.n_frames
+
+
+@pytest.mark.parametrize("shape", ["chain", "leaves"])
+def test_a_20000_joint_bvh_is_read_and_converted_within_the_bounds(tmp_path, shape):
+    (tmp_path / "big.bvh").write_text(_big_bvh(BVH_JOINTS, shape))
+    r = run("info", "--json", "big.bvh", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr.decode()[-2000:]
+    assert json.loads(r.stdout)[0]["n_joints"] == BVH_JOINTS
+    r = run("convert", "big.bvh", "-o", "out.bvh", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr.decode()[-2000:]
+    source, written = load(str(tmp_path / "big.bvh")), load(str(tmp_path / "out.bvh"))
+    assert written.skeleton.names == source.skeleton.names
+    joints = written.skeleton.joints
+    leaves = set(range(len(joints))) - {j.parent for j in joints}
+    assert all(joints[i].end_site is not None for i in leaves)      # every leaf has an End Site
+    assert written.n_frames == 2
 
 
 def test_degree_values_under_angle_rad_are_read_with_a_warning(lib):

@@ -1,7 +1,8 @@
 """SIGTERM and SIGINT to a running ``distance`` (-j 2 and -j 1), from a Popen driver: exit 143 /
 130 with one line, no process of the run left 5 s later (the forkserver, the resource tracker
 and the workers included), and the cache resumes to the matrix an uninterrupted run gives.
-SIGKILL of the parent: the workers notice (kernel death signal, watchdog) and end too."""
+SIGKILL of the parent: the workers notice (kernel death signal, watchdog) and end too.  The
+same for a `loopify -j 2` batch, which leaves only whole loops behind."""
 
 from __future__ import annotations
 
@@ -116,3 +117,95 @@ def test_sigkill_of_the_parent_leaves_no_worker(library, tmp_path):
     finally:
         if p.poll() is None:
             os.killpg(p.pid, signal.SIGKILL)
+
+
+#: inputs of the loopify batch: enough that a signal finds both workers busy
+LOOP_INPUTS = 12
+
+
+@pytest.fixture
+def loop_batch(tmp_path):
+    """LOOP_INPUTS distinct takes beside their skeleton, and an empty output folder."""
+    folder = tmp_path / "takes"
+    folder.mkdir()
+    (folder / "16.asf").write_bytes((SAMPLES / "16.asf").read_bytes())
+    takes = []
+    for k in range(LOOP_INPUTS):
+        take = ("16_15", "16_35")[k % 2]
+        path = folder / f"{take}c{k}.amc"
+        path.write_bytes(f"# copy {k}\n".encode() + (SAMPLES / f"{take}.amc").read_bytes())
+        takes.append(path)
+    out = tmp_path / "loops"
+    out.mkdir()
+    return takes, out
+
+
+def _start_loopify(takes, out):
+    return subprocess.Popen([sys.executable, "-m", "mocapgeo", "loopify", "-j", "2", "-o",
+                             str(out), *map(str, takes)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=env(), start_new_session=True)
+
+
+def _end_group(p) -> None:
+    """SIGKILL whatever of ``p``'s process group is left (after a failed check)."""
+    try:
+        os.killpg(p.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    p.wait(timeout=WALL_SECONDS)
+
+
+def _wait_for_a_loop(p, out) -> None:
+    """Until the batch has written its first loop (then both workers are at work)."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < WALL_SECONDS:
+        if any(f.suffix == ".bvh" for f in out.iterdir()):
+            return
+        assert p.poll() is None, p.stderr.read().decode()
+        time.sleep(0.05)
+    raise AssertionError("no loop written")
+
+
+def _complete_loops_only(out, takes) -> None:
+    """Every file left in ``out`` is a whole loop of one of the inputs (no temporary file,
+    nothing cut short), and some inputs were never looped."""
+    from mocapgeo.io import load
+
+    names = sorted(f.name for f in out.iterdir())
+    assert all(n.endswith("_loop.bvh") for n in names), names
+    assert 0 < len(names) < len(takes)
+    for n in names:
+        assert load(str(out / n)).n_frames > 1
+
+
+def test_sigterm_ends_a_loopify_pool_and_leaves_only_whole_loops(loop_batch):
+    takes, out = loop_batch
+    p = _start_loopify(takes, out)
+    try:
+        _wait_for_a_loop(p, out)
+        os.kill(p.pid, signal.SIGTERM)
+        _, err = p.communicate(timeout=WALL_SECONDS)
+    finally:
+        _end_group(p)
+    err = err.decode()
+    assert p.returncode == 143, err
+    assert "Traceback" not in err
+    assert err.strip().splitlines()[-1] == "mocapgeo: terminated"
+    time.sleep(GRACE_SECONDS)
+    assert _group(p.pid) == []
+    _complete_loops_only(out, takes)
+
+
+def test_sigkill_of_a_loopify_parent_leaves_no_worker(loop_batch):
+    takes, out = loop_batch
+    p = _start_loopify(takes, out)
+    try:
+        _wait_for_a_loop(p, out)
+        os.kill(p.pid, signal.SIGKILL)
+        deadline = time.monotonic() + GRACE_SECONDS
+        while [q for q in _group(p.pid) if q != p.pid] and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert [q for q in _group(p.pid) if q != p.pid] == []
+        p.communicate(timeout=WALL_SECONDS)             # the pipes are closed: no hang
+    finally:
+        _end_group(p)
