@@ -3,7 +3,8 @@
 Generated inputs (in a temporary folder, never committed), each with 3 frames:
 
 - ``ASF chain``: the sample's ASF header with n bones in one chain (root -> b0 -> b1 -> ...)
-  and an AMC of them;
+  and an AMC of them; again with an ``axis`` on every bone, as CMU skeletons have (then
+  ``to_bvh`` re-expresses every joint's angles);
 - ``BVH chain``: n joints, each the child of the one before, an End Site at the end;
 - ``BVH leaves``: n - 1 joints under one joint, each a leaf with zero offset and no End Site
   (the End Sites that ``to_bvh`` adds need the skeleton's height: one forward kinematics);
@@ -51,12 +52,12 @@ FRAMES = 3
 BASELINE_TAKE = SAMPLES / "16_15.amc"
 
 
-def chain_asf(n: int) -> str:
-    """The sample skeleton's header with n bones in one chain."""
+def chain_asf(n: int, axis: str = "0 0 0") -> str:
+    """The sample skeleton's header with n bones in one chain, each with this ``axis``."""
     text = (SAMPLES / "16.asf").read_text()
     head = text[:text.index(":bonedata")]
     bones = "".join(f"  begin\n     id {i + 1}\n     name b{i}\n     direction 0 1 0\n"
-                    f"     length 1\n     axis 0 0 0 XYZ\n    dof rx\n  end\n" for i in range(n))
+                    f"     length 1\n     axis {axis} XYZ\n    dof rx\n  end\n" for i in range(n))
     chain = "  root b0\n" + "".join(f"  b{i} b{i + 1}\n" for i in range(n - 1))
     return head + ":bonedata\n" + bones + ":hierarchy\n  begin\n" + chain + "  end\n"
 
@@ -154,6 +155,8 @@ def main(argv=None) -> int:
             (f"sample 16_15.amc ({FRAMES} frames)", sample_amc, sample_asf),
             (f"sample as BVH ({FRAMES} frames)", sample_bvh, None),
             (f"ASF chain, {args.chain} bones", chain, chain_sk),
+            (f"ASF chain, {args.chain} bones, axis 0 0 30", chain,
+             put("chainx.asf", chain_asf(args.chain, "0 0 30"))),
             (f"BVH chain, {args.bvh} joints", put("chain.bvh", bvh(args.bvh, "chain")), None),
             (f"BVH leaves, {args.bvh} joints", put("leaves.bvh", bvh(args.bvh, "leaves")),
              None),
@@ -181,6 +184,7 @@ def main(argv=None) -> int:
             ["info", "sample.amc", "--asf", "sample.asf"],
             ["info", "chain.amc", "--asf", "chain.asf"],
             ["convert", "chain.amc", "--asf", "chain.asf", "-o", "out.bvh"],
+            ["convert", "chain.amc", "--asf", "chainx.asf", "-o", "out.bvh"],
             ["info", "chain.bvh"], ["convert", "chain.bvh", "-o", "out.bvh"],
             ["info", "leaves.bvh"], ["convert", "leaves.bvh", "-o", "out.bvh"],
         ]

@@ -27,7 +27,7 @@ from itertools import permutations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from mocapgeo.body.kinematics import local_rotations, skeleton_height
+from mocapgeo.body.kinematics import local_rotation_stack, skeleton_height
 from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
 
 #: rotation order of a joint without rotation channels when the skeleton suggests none
@@ -94,8 +94,10 @@ def _wrap(x: np.ndarray) -> np.ndarray:
     return (x + np.pi) % (2 * np.pi) - np.pi
 
 
-def euler_angles(rot: Rotation, order: str) -> np.ndarray:
-    """(F, 3) intrinsic Tait-Bryan angles (radians) of the (F,) rotations ``rot``, continuous.
+def euler_angles(rot: Rotation, order: str, joints: int = 1) -> np.ndarray:
+    """(F, 3) intrinsic Tait-Bryan angles (radians) of the (F,) rotations ``rot``, continuous;
+    ``joints`` = n: ``rot`` holds n joints' F frames each, joint-major, and the (n F, 3) angles
+    are continuous joint by joint.
 
     Exact everywhere (the middle angle from a well-conditioned atan2, the first from the last
     column, the third from what remains, so that even at gimbal lock the angles reproduce the
@@ -111,14 +113,15 @@ def euler_angles(rot: Rotation, order: str) -> np.ndarray:
     q = (Rotation.from_euler(order[:2], np.column_stack([a, b])).inv() * rot).as_matrix()
     q = q.reshape(-1, 3, 3)
     c = np.arctan2(s * q[:, j, i], q[:, i, i])
-    one = np.column_stack([a, b, c])
-    other = np.column_stack([a + np.pi, np.pi - b, c + np.pi])
-    if len(one) > 1:
-        stay = (_wrap(np.diff(one, axis=0)) ** 2).sum(axis=1)
-        switch = (_wrap(other[1:] - one[:-1]) ** 2).sum(axis=1)
-        flag = np.concatenate([[0], np.cumsum(switch < stay) % 2]).astype(bool)
-        one = np.where(flag[:, None], other, one)
-    return np.unwrap(_wrap(one), axis=0)
+    one = np.column_stack([a, b, c]).reshape(joints, -1, 3)
+    other = np.column_stack([a + np.pi, np.pi - b, c + np.pi]).reshape(joints, -1, 3)
+    if one.shape[1] > 1:
+        stay = (_wrap(np.diff(one, axis=1)) ** 2).sum(axis=2)
+        switch = (_wrap(other[:, 1:] - one[:, :-1]) ** 2).sum(axis=2)
+        flag = np.concatenate([np.zeros((joints, 1), dtype=np.intp),
+                               np.cumsum(switch < stay, axis=1) % 2], axis=1).astype(bool)
+        one = np.where(flag[..., None], other, one)
+    return np.unwrap(_wrap(one), axis=1).reshape(-1, 3)
 
 
 def synthetic_end_site(skeleton: Skeleton, joint: int, height: float | None = None
@@ -142,29 +145,57 @@ def _common_order(orders: list[str | None]) -> str:
     return max(sorted(counts), key=counts.get) if counts else DEFAULT_ORDER
 
 
-def _rotation_values(motion: Motion, index: int, order: str | None, default: str
-                     ) -> tuple[str, np.ndarray, list[int]]:
+def _intrinsic(joint: Joint) -> tuple[str, list[int]]:
+    """The joint's own rotation sequence as a 3-axis intrinsic order, and its axes' slots."""
+    seq = joint.euler.upper()[::-1] if joint.euler.islower() else joint.euler.upper()
+    return complete_order(seq)
+
+
+def _copies(joint: Joint, order: str) -> bool:
+    """Whether the joint's angles go into ``order`` as they are (else they are re-expressed)."""
+    return _is_identity(joint.axis) and order == _intrinsic(joint)[0]
+
+
+def _re_expressed(motion: Motion, orders: list[str | None]) -> dict[int, np.ndarray]:
+    """(F, 3) degrees in its order of each joint whose angles are re-expressed, by joint index
+    (the joints of one order in one batch)."""
+    sk = motion.skeleton
+    F = motion.n_frames
+    groups: dict[str, list[int]] = {}
+    for i, (j, order) in enumerate(zip(sk.joints, orders)):
+        if order is not None and not _copies(j, order):
+            groups.setdefault(order, []).append(i)
+    out = {}
+    for order, members in groups.items():
+        rot = local_rotation_stack(motion, members)
+        degrees = np.rad2deg(euler_angles(rot, order, len(members)))
+        for k, i in enumerate(members):
+            out[i] = degrees[k * F:(k + 1) * F]
+    return out
+
+
+def _rotation_values(motion: Motion, index: int, order: str | None, default: str,
+                     re_expressed: dict[int, np.ndarray]) -> tuple[str, np.ndarray, list[int]]:
     """(order, (F, 3) degrees, copied columns) of joint ``index`` in normalised form, given
-    its :func:`rotation_order` (None without rotation channels).  The copied columns hold
-    the file's values as they are: a caller converting from a non-BVH source unwraps them."""
+    its :func:`rotation_order` (None without rotation channels) and the angles of the joints
+    :func:`_re_expressed`.  The copied columns hold the file's values as they are: a caller
+    converting from a non-BVH source unwraps them."""
     sk = motion.skeleton
     j = sk.joints[index]
-    F = motion.n_frames
-    out = np.zeros((F, 3))
     if order is None:
-        return default, out, []
+        return default, np.zeros((motion.n_frames, 3)), []
+    if index in re_expressed:
+        return order, re_expressed[index], []
     cols = [c for c in j.channels if sk.channels[c].kind == "rotation"]
-    seq = j.euler.upper()[::-1] if j.euler.islower() else j.euler.upper()
-    full, slots = complete_order(seq)
-    if _is_identity(j.axis) and order == full:
-        values = motion.frames[:, cols]
-        if sk.angle_unit == "rad":
-            values = np.rad2deg(values)
-        if j.euler.islower():
-            values = values[:, ::-1]
-        out[:, slots] = values
-        return order, out, slots
-    return order, np.rad2deg(euler_angles(local_rotations(motion, index), order)), []
+    slots = _intrinsic(j)[1]
+    values = motion.frames[:, cols]
+    if sk.angle_unit == "rad":
+        values = np.rad2deg(values)
+    if j.euler.islower():
+        values = values[:, ::-1]
+    out = np.zeros((motion.n_frames, 3))
+    out[:, slots] = values
+    return order, out, slots
 
 
 def depth_first(skeleton: Skeleton) -> list[int]:
@@ -217,6 +248,7 @@ def to_bvh(motion: Motion) -> Motion:
               if any(sk.channels[c].kind == "rotation" for c in j.channels) else None
               for j in sk.joints]
     default = _common_order(orders)
+    re_expressed = _re_expressed(motion, orders)
     joints: list[Joint] = []
     channels: list[Channel] = []
     columns: list[np.ndarray] = []
@@ -239,7 +271,7 @@ def to_bvh(motion: Motion) -> Motion:
             offset = np.zeros(3)
         elif pos:
             offset = values[0]
-        seq, rot, slots = _rotation_values(motion, i, orders[i], default)
+        seq, rot, slots = _rotation_values(motion, i, orders[i], default, re_expressed)
         idx = []
         if keep_position:
             for a in "xyz":

@@ -18,10 +18,10 @@ GROUND = (0, 2)
 
 def local_rotations(motion: Motion, joint: int) -> Rotation:
     """(F,) rotations C E C^-1 of one joint relative to its parent's frame."""
-    return _local_rotations(motion, [joint])
+    return local_rotation_stack(motion, [joint])
 
 
-def _local_rotations(motion: Motion, joints) -> Rotation:
+def local_rotation_stack(motion: Motion, joints) -> Rotation:
     """(n F,) rotations C E C^-1 of n ``joints`` relative to their parents, joint-major (the
     F frames of the first joint, then of the second, ...).
 
@@ -110,7 +110,7 @@ def _world(motion: Motion) -> tuple[list[np.ndarray], list[Rotation], np.ndarray
     worlds: list[Rotation] = []
     for level in levels:
         n = len(level)
-        local = _local_rotations(motion, level)
+        local = local_rotation_stack(motion, level)
         t = _local_translations(motion, level)
         if not worlds:
             world = local

@@ -164,13 +164,13 @@ CHAIN_BONES = 10_000
 BVH_JOINTS = 20_000
 
 
-def _chain_take(folder, n: int = CHAIN_BONES) -> None:
-    """``chain.asf`` (the sample's header, n bones in one chain) and ``chain_01.amc`` (2
-    frames) in ``folder``."""
+def _chain_take(folder, n: int = CHAIN_BONES, axis: str = "0 0 0") -> None:
+    """``chain.asf`` (the sample's header, n bones in one chain, each with this ``axis``) and
+    ``chain_01.amc`` (2 frames) in ``folder``."""
     text = (SAMPLES / "16.asf").read_text()
     head = text[:text.index(":bonedata")]
     bones = "".join(f"  begin\n     id {i + 1}\n     name b{i}\n     direction 0 1 0\n"
-                    f"     length 1\n     axis 0 0 0 XYZ\n    dof rx\n  end\n" for i in range(n))
+                    f"     length 1\n     axis {axis} XYZ\n    dof rx\n  end\n" for i in range(n))
     chain = "  root b0\n" + "".join(f"  b{i} b{i + 1}\n" for i in range(n - 1))
     (folder / "chain.asf").write_text(head + ":bonedata\n" + bones + ":hierarchy\n  begin\n"
                                       + chain + "  end\n")
@@ -207,10 +207,12 @@ def test_a_10000_bone_chain_is_read_within_the_bounds(tmp_path):
     assert json.loads(r.stdout)[0]["n_joints"] == CHAIN_BONES + 1
 
 
-def test_a_10000_bone_chain_converts_to_bvh_within_the_bounds(tmp_path):
-    """Converting builds the skeleton and the BVH a joint at a time, and the written text
-    stays linear in the joints (indentation stops growing)."""
-    _chain_take(tmp_path)
+@pytest.mark.parametrize("axis", ["0 0 0", "0 0 30"])
+def test_a_10000_bone_chain_converts_to_bvh_within_the_bounds(tmp_path, axis):
+    """Converting costs linear time (with an axis, as in CMU files, every joint's angles are
+    re-expressed), and the written text stays linear in the joints (indentation stops
+    growing)."""
+    _chain_take(tmp_path, axis=axis)
     r = run("convert", "chain_01.amc", "-o", "chain.bvh", cwd=tmp_path)
     assert r.returncode == 0, r.stderr.decode()[-2000:]
     source, written = load(str(tmp_path / "chain_01.amc")), load(str(tmp_path / "chain.bvh"))
