@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 import re
 import warnings
+from itertools import pairwise
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -155,7 +156,7 @@ def parse_asf(text: str, path: str | None = None) -> dict:
     starts = [k for k, (_, s) in enumerate(lines) if s[0] == ":"] + [len(lines)]
     if starts[0] != 0:
         starts.insert(0, 0)
-    for pos, end in zip(starts, starts[1:]):
+    for pos, end in pairwise(starts):
         n, s = lines[pos]
         if not s.startswith(":"):
             raise MocapError(f"expected a section keyword ({', '.join(SECTIONS)}), found "
