@@ -59,12 +59,13 @@ class Joint:
     offset: np.ndarray
     channels: tuple[int, ...] = ()
     euler: str = ""
-    axis: np.ndarray = field(default_factory=lambda: np.eye(3))
+    axis: np.ndarray = field(default_factory=lambda: _IDENTITY)
     end_site: np.ndarray | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "offset", _frozen(self.offset, (3,)))
-        object.__setattr__(self, "axis", _frozen(self.axis, (3, 3)))
+        if self.axis is not _IDENTITY:                 # the default, shared: already frozen
+            object.__setattr__(self, "axis", _frozen(self.axis, (3, 3)))
         if self.end_site is not None:
             object.__setattr__(self, "end_site", _frozen(self.end_site, (3,)))
         object.__setattr__(self, "channels", tuple(int(c) for c in self.channels))
@@ -221,3 +222,7 @@ def _frozen(a, shape) -> np.ndarray:
         raise ValueError(f"expected shape {shape}, got {out.shape}")
     out.setflags(write=False)
     return out
+
+
+#: the default ``Joint.axis``: one read-only identity shared by every joint without an axis
+_IDENTITY = _frozen(np.eye(3), (3, 3))
