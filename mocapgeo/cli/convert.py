@@ -113,7 +113,7 @@ def convert(inputs, output, fmt, asf, jobs, keep_going, force, quiet, verbose):
         from mocapgeo.cli.main import show_mocap_warnings
         from mocapgeo.library.workers import stop_pool, worker_pool
 
-        pool = worker_pool(workers, show_mocap_warnings)
+        pool = worker_pool(workers, show_mocap_warnings, fork=True)
         try:
             for (path, dst, _, _), err in zip(jobs_list, pool.map(_convert_job, jobs_list)):
                 if err is None:

@@ -179,7 +179,7 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
         from mocapgeo.cli.main import show_mocap_warnings
         from mocapgeo.library.workers import stop_pool, worker_pool
 
-        pool = worker_pool(workers, show_mocap_warnings)
+        pool = worker_pool(workers, show_mocap_warnings, fork=True)
         try:
             for outcome in pool.map(_process_entry, tasks):
                 outcomes.append(outcome)

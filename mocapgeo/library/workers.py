@@ -6,12 +6,13 @@ caller's stdout and stderr open.  Every ``-j`` pool is made by :func:`worker_poo
 three measures:
 
 - :func:`start_worker` (the pool's initializer) makes a worker ignore SIGINT (the parent
-  handles Ctrl-C and stops the pool), asks the kernel to SIGKILL it when its parent process
-  dies (``PR_SET_PDEATHSIG`` on Linux), and starts a watchdog thread that ends it once the run's
-  main process is gone (every platform; it also covers the forkserver outliving that process);
+  handles Ctrl-C and stops the pool), unwind its task on SIGTERM, asks the kernel to SIGKILL
+  it when its parent process dies (``PR_SET_PDEATHSIG`` on Linux), and starts a watchdog
+  thread that ends it once the run's main process is gone (every platform; it also covers the
+  forkserver outliving that process);
 - :func:`stop_pool` cancels the queued tasks and terminates the workers, instead of waiting
-  for the tasks in flight, when the parent is interrupted; a worker's SIGTERM unwinds the task
-  it runs (so an output it was writing leaves no temporary file) and ends the worker;
+  for the tasks in flight, when the parent is interrupted (the SIGTERM unwinds a worker's task,
+  so an output it was writing leaves no temporary file, and ends the worker);
 - finished work is kept by the parent as it comes (the distance pairs in their cache), so a
   rerun resumes.
 """
@@ -29,8 +30,6 @@ from concurrent.futures import ProcessPoolExecutor
 WATCHDOG_SECONDS = 0.5
 #: prctl(2) option: the signal a process receives when its parent dies (linux/prctl.h)
 PR_SET_PDEATHSIG = 1
-
-
 #: exit status of a worker ended by SIGTERM (128 + the signal number)
 EXIT_TERMINATED = 128 + signal.SIGTERM
 
@@ -42,18 +41,26 @@ class _Pool(ProcessPoolExecutor):
         return super().submit(_run_task, fn, *args, **kwargs)
 
 
-def worker_pool(workers: int, initializer=None, initargs: tuple = ()) -> ProcessPoolExecutor:
-    """A pool of ``workers`` processes (forkserver on POSIX, else spawn) that end with this run
-    (see the module): each worker runs :func:`start_worker`, then ``initializer(*initargs)``
-    if given.  Functions and arguments must be picklable (module-level functions)."""
-    ctx = multiprocessing.get_context("forkserver" if os.name == "posix" else "spawn")
+def worker_pool(workers: int, initializer=None, initargs: tuple = (), *,
+                fork: bool = False) -> ProcessPoolExecutor:
+    """A pool of ``workers`` processes that end with this run (see the module): each worker
+    runs :func:`start_worker`, then ``initializer(*initargs)`` if given.  Functions and
+    arguments must be picklable (module-level functions).
+
+    Workers start from a forkserver on POSIX (spawned elsewhere), or with ``fork`` by forking
+    this process on Linux: quicker (nothing to import again), and safe only for a parent that
+    has started no threads yet (a batch that has only listed its inputs).
+    """
+    if fork and sys.platform.startswith("linux"):
+        ctx = multiprocessing.get_context("fork")
+    else:
+        ctx = multiprocessing.get_context("forkserver" if os.name == "posix" else "spawn")
     return _Pool(max_workers=workers, mp_context=ctx, initializer=_start,
                  initargs=(os.getpid(), initializer, initargs))
 
 
 def _start(main_pid: int, initializer, initargs: tuple) -> None:
     start_worker(main_pid)
-    signal.signal(signal.SIGTERM, _on_sigterm)
     if initializer is not None:
         initializer(*initargs)
 
@@ -92,6 +99,7 @@ def _run_task(fn, *args, **kwargs):
 def start_worker(main_pid: int) -> None:
     """Set up a pool worker of the run whose main process is ``main_pid`` (see the module)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _on_sigterm)
     if sys.platform.startswith("linux"):
         _die_with_parent()
     threading.Thread(target=_watch, args=(main_pid,), name="mocapgeo-watchdog",
