@@ -179,7 +179,7 @@ def main(argv=None) -> int:
 
         fresh = ["| command | CPU s |", "| --- | ---: |"]
         empty = min(child_cpu(["--version"], tmp) for _ in range(args.repeat))
-        fresh.append(f"| mocapgeo --version (start-up and imports) | {empty:.2f} |")
+        fresh.append(f"| mocapgeo --version (Python start-up, no numpy) | {empty:.2f} |")
         commands = [
             ["info", "sample.amc", "--asf", "sample.asf"],
             ["info", "chain.amc", "--asf", "chain.asf"],
