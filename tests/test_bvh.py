@@ -10,13 +10,13 @@ from conftest import SAMPLES, SHARED, needs_shared
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from mocapgeo.body.convert import to_bvh
+from mocapgeo.body.kinematics import skeleton_height, world_positions
+from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
 from mocapgeo.errors import MocapError
 from mocapgeo.io import load, read_text
 from mocapgeo.io.bvh import MAX_INDENT, format_rows, read_bvh, write_bvh
 from mocapgeo.io.numbers import fmt, fmt_row
-from mocapgeo.body.convert import to_bvh
-from mocapgeo.body.kinematics import skeleton_height, world_positions
-from mocapgeo.body.model import Channel, Joint, Motion, Skeleton
 
 BVH_DIR = SHARED / "bvh"
 #: every shared BVH: (path under bvh/, joints, frames, fps) as the data README describes them

@@ -7,12 +7,13 @@ import importlib.util
 import math
 import os
 import sys
+import warnings
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 import click
 
-from mocapgeo.errors import MocapError, printable
+from mocapgeo.errors import MocapError, MocapWarning, printable
 
 MOTION_EXTENSIONS = (".amc", ".bvh")
 
@@ -422,3 +423,25 @@ def force_option(f):
     """``--force``: allow an output to replace one of the inputs (or their skeleton)."""
     return click.option("--force", is_flag=True,
                         help="Allow an output to replace one of the inputs or their skeleton.")(f)
+
+
+def show_mocap_warnings() -> None:
+    """Show :class:`MocapWarning` as one line ``mocapgeo: warning: ...`` on stderr (each
+    message once); other warnings as Python shows them."""
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, MocapWarning):
+            say(f"mocapgeo: warning: {printable(str(message))}")
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+
+
+def say(message: str) -> None:
+    """A message on stderr; a stderr that cannot take it is ignored."""
+    try:
+        click.echo(message, err=True)
+    except OSError:
+        pass

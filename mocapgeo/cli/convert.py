@@ -22,6 +22,7 @@ from mocapgeo.cli.common import (
     refuse_inputs_as_outputs,
     reporter,
     run_batch,
+    show_mocap_warnings,
     verbosity_options,
 )
 from mocapgeo.errors import MocapError
@@ -109,7 +110,6 @@ def convert(inputs, output, fmt, asf, jobs, keep_going, force, quiet, verbose):
     if workers <= 1:
         status = run_batch(paths, work, rep, keep_going)
     else:
-        from mocapgeo.cli.main import show_mocap_warnings
         from mocapgeo.library.workers import stop_pool, worker_pool
 
         pool = worker_pool(workers, show_mocap_warnings, fork=True)

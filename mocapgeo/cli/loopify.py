@@ -25,6 +25,7 @@ from mocapgeo.cli.common import (
     output_paths,
     refuse_inputs_as_outputs,
     reporter,
+    show_mocap_warnings,
     verbosity_options,
 )
 from mocapgeo.errors import MocapError
@@ -174,7 +175,6 @@ def loopify(inputs, output, fmt, asf, start, end, cycles, in_place, seam, report
     reports: list[dict] = []
     outcomes = []
     if workers > 1:
-        from mocapgeo.cli.main import show_mocap_warnings
         from mocapgeo.library.workers import stop_pool, worker_pool
 
         pool = worker_pool(workers, show_mocap_warnings, fork=True)
@@ -264,8 +264,8 @@ def _summary(rep, src: str, r: dict, table: bool) -> None:
             row("joint seam step / median step", "world_step_ratio", "{:.2f}"),
             row("joint seam acceleration / median", "world_accel_ratio", "{:.2f}"),
             ("pose change RMS / max (body heights)", "",
-             f"{c['pose_rms_heights']:.3f} / {c['pose_max_heights']:.3f}"
-             f" ({c['worst_pose_point']})"),
+             (f"{c['pose_rms_heights']:.3f} / {c['pose_max_heights']:.3f}"
+             f" ({c['worst_pose_point']})")),
             ("angle change RMS / max (deg)", "", f"{c['rms_deg']:.2f} / {c['max_deg']:.2f}"),
             ("root per cycle (x, z; turn deg)", "",
              f"{dx:.4g}, {dz:.4g}; {root['turn_deg']:.3g}")]

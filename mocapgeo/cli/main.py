@@ -18,12 +18,12 @@ single_blas_thread()              # before numpy is first imported (mocapgeo.thr
 import os
 import signal
 import threading
-import warnings
 
 import click
 
 from mocapgeo import __version__
-from mocapgeo.errors import MocapError, MocapWarning, printable
+from mocapgeo.cli.common import say, show_mocap_warnings
+from mocapgeo.errors import MocapError, printable
 
 #: sub-command name -> "module:function"; modules are imported only when the command runs
 COMMANDS = {
@@ -139,9 +139,9 @@ def main(argv=None):
     except click.exceptions.Abort as e:   # click's form of a KeyboardInterrupt (or EOF)
         stop = _interruption(e)
         if isinstance(stop, Terminated):
-            _say("mocapgeo: terminated")
+            say("mocapgeo: terminated")
             sys.exit(EXIT_TERMINATED)
-        _say("mocapgeo: interrupted" if stop is not None else "mocapgeo: aborted")
+        say("mocapgeo: interrupted" if stop is not None else "mocapgeo: aborted")
         sys.exit(EXIT_INTERRUPTED)
     except click.ClickException as e:
         e.show()
@@ -149,7 +149,7 @@ def main(argv=None):
     except MocapError as e:
         if debug:
             raise
-        _say(f"mocapgeo: {printable(str(e))}")
+        say(f"mocapgeo: {printable(str(e))}")
         sys.exit(1)
     except BrokenPipeError:
         _quiet_stdout()
@@ -159,49 +159,27 @@ def main(argv=None):
             raise
         # an error on a stream (stdout on a full disk): files name themselves as MocapError
         _quiet_stdout()
-        _say(f"mocapgeo: cannot write the output: {e.strerror or e}")
+        say(f"mocapgeo: cannot write the output: {e.strerror or e}")
         sys.exit(1)
     except MemoryError:
         if debug:
             raise
-        _say("mocapgeo: out of memory (an input is larger than this machine can hold)")
+        say("mocapgeo: out of memory (an input is larger than this machine can hold)")
         sys.exit(1)
     except BaseException as e:
         stop = _interruption(e)
         if stop is None or debug:
             raise
         terminated = isinstance(stop, Terminated)
-        _say("mocapgeo: terminated" if terminated else "mocapgeo: interrupted")
+        say("mocapgeo: terminated" if terminated else "mocapgeo: interrupted")
         sys.exit(EXIT_TERMINATED if terminated else EXIT_INTERRUPTED)
     try:
         sys.stdout.flush()
     except OSError as e:
         _quiet_stdout()
-        _say(f"mocapgeo: cannot write the output: {e.strerror or e}")
+        say(f"mocapgeo: cannot write the output: {e.strerror or e}")
         sys.exit(1)
     sys.exit(rv if isinstance(rv, int) else 0)
-
-
-def show_mocap_warnings() -> None:
-    """Show :class:`MocapWarning` as one line ``mocapgeo: warning: ...`` on stderr (each
-    message once); other warnings as Python shows them."""
-    shown = warnings.showwarning
-
-    def show(message, category, filename, lineno, file=None, line=None):
-        if issubclass(category, MocapWarning):
-            _say(f"mocapgeo: warning: {printable(str(message))}")
-        else:
-            shown(message, category, filename, lineno, file, line)
-
-    warnings.showwarning = show
-
-
-def _say(message: str) -> None:
-    """A message on stderr; a stderr that cannot take it is ignored."""
-    try:
-        click.echo(message, err=True)
-    except OSError:
-        pass
 
 
 def _quiet_stdout() -> None:

@@ -19,10 +19,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from mocapgeo.body.model import Channel, Motion, Skeleton
 from mocapgeo.errors import MocapError
 from mocapgeo.io.asf import number
 from mocapgeo.io.numbers import fmt, whole_number
-from mocapgeo.body.model import Channel, Motion, Skeleton
 
 #: seconds per frame when the caller gives none (CMU captures at 120 frames per second)
 DEFAULT_FRAME_TIME = 1.0 / 120.0
