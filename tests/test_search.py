@@ -109,3 +109,60 @@ def test_query_through_an_index_equals_the_files(tmp_path):
                                    *args])
     on_files = runner.invoke(cli, ["distance", "--query", files[0], "-k", "2", *files, *args])
     assert on_index.exit_code == 0 and on_index.stdout == on_files.stdout
+
+
+def test_knn_prepares_nothing_but_through_its_preparation():
+    """The search reads every prepared curve from the Preparation it is given: with the curves
+    themselves poisoned (NaN: preparing them again would fail) it still answers as the
+    brute-force scan of the real curves, and the Preparation prepares nothing more."""
+    cs = _synthetic_set(12, 24, 9)
+    opts = dist.DistanceOptions("shape", cs.options)
+    prep = dataset.Preparation("shape", cs.options.route_weight)
+    prep.of(cs)
+    assert prep.made == len(cs)
+    poisoned = dataset.CurveSet(cs.names, cs.paths, cs.sha256, cs.keys,
+                                np.full_like(cs.curves, np.nan), cs.options)
+    probe, db = poisoned.subset([0]), poisoned.subset(range(1, len(cs)))
+    found = search.knn(probe, db, 3, opts, preparation=prep)
+    assert prep.made == len(cs)
+    every = dist.compute_pairs(cs, [(0, j) for j in range(1, len(cs))], opts)
+    order = sorted(range(len(db)), key=lambda r: (every[r], db.names[r]))[:3]
+    assert found.names == [db.names[r] for r in order]
+    assert np.array_equal(found.distances, every[order])
+
+
+@pytest.mark.parametrize("metric", ["shape", "open"])
+def test_query_on_files_prepares_each_curve_once(metric):
+    files = sorted(str(p) for p in SAMPLES.glob("*.amc"))
+    opts = dist.options(metric, 24)
+    prep = dataset.Preparation(metric, opts.curve.route_weight)
+    probe, names, values = dist.nearest(files[1], files, 2, opts, preparation=prep)
+    assert prep.made == len(files)   # the probe and the two others, once each
+    ref = dist.nearest(files[1], files, 2, opts)
+    assert probe == ref[0] and names == ref[1] and np.array_equal(values, ref[2])
+    with pytest.raises(dist.MocapError, match="cannot prepare"):
+        dist.nearest(files[1], files, 2, opts, preparation=dataset.Preparation("l2"))
+
+
+def test_a_preparation_equals_metric_data_and_keeps_what_it_made():
+    cs = _synthetic_set(6, 16, 3)
+    for metric in ("l2", "open", "shape"):
+        for weight in (0.0, 0.25):
+            prep = dataset.Preparation(metric, weight)
+            part = prep.of(cs.subset([4, 1]))
+            whole = prep.of(cs.subset([1, 0, 4, 1]))
+            assert prep.made == 3
+            ref = dataset.metric_data(cs.curves[[1, 0, 4, 1]], metric, weight)
+            ref_part = dataset.metric_data(cs.curves[[4, 1]], metric, weight)
+            for got, want in ((whole, ref), (part, ref_part)):
+                main_g = got.main if weight else got
+                main_w = want.main if weight else want
+                if weight:
+                    assert np.array_equal(got.route, want.route)
+                if metric == "shape":
+                    assert all(np.array_equal(a.q, b.q) for a, b in zip(main_g, main_w))
+                else:
+                    assert np.array_equal(main_g, main_w)
+            pairs = np.array([[0, 1], [1, 2], [0, 3]])
+            assert np.array_equal(pair_block(whole, pairs, metric)[0],
+                                  pair_block(ref, pairs, metric)[0])

@@ -3,6 +3,7 @@
     CurveSet                                 names, file sha256s, content keys, curves (N, M+1, n)
     load_set(paths, options, ...) -> CurveSet
     metric_data(curves, metric, route_weight) -> (N, ...) or Routed
+    Preparation(metric, route_weight).of(cs) the same of a CurveSet, each curve prepared once
     motion_set(motions, options) -> CurveSet  the same of Motions in memory
                                              per-metric arrays that the pair functions read
     save_index(cs, path) / load_index(path)  the ``mocapgeo index`` file (.npz, no pickle)
@@ -392,6 +393,52 @@ def metric_data(curves: np.ndarray, metric: str, route_weight: float = 0.0):
     if bad:
         raise CurveError(bad)
     return out if metric == "shape" else np.stack(out)
+
+
+class Preparation:
+    """The :func:`metric_data` of curves by content key: each curve is prepared once, however
+    many sets it is asked for in (a search asks for the probe and each batch of candidates).
+
+    of(cs) -> the prepared data of CurveSet ``cs``, in its order, equal to
+    ``metric_data(cs.curves, metric, route_weight)``: the curves whose key is new are prepared
+    (one metric_data call), the others are the values kept from before.  Raises CurveError
+    with indices into ``cs``.  made: how many curves it has prepared so far.
+    """
+
+    def __init__(self, metric: str, route_weight: float = 0.0):
+        self.metric = metric
+        self.route_weight = float(route_weight)
+        self.made = 0
+        self._main: dict[str, object] = {}
+        self._route: dict[str, np.ndarray] = {}
+
+    def of(self, cs: CurveSet):
+        new = {}
+        for i, key in enumerate(cs.keys):
+            if key not in self._main:
+                new.setdefault(key, i)
+        if new:
+            rows = list(new.values())
+            try:
+                fresh = metric_data(cs.curves[rows], self.metric, self.route_weight)
+            except CurveError as e:
+                raise CurveError([(rows[r], why) for r, why in e.bad]) from None
+            routed = isinstance(fresh, Routed)
+            main = fresh.main if routed else fresh
+            for r, key in enumerate(new):
+                self._main[key] = main[r]
+                if routed:
+                    self._route[key] = fresh.route[r]
+            self.made += len(rows)
+        if not len(cs):
+            return metric_data(cs.curves, self.metric, self.route_weight)
+        main = [self._main[key] for key in cs.keys]
+        if self.metric != "shape":
+            main = np.stack(main)
+        if self.route_weight > 0:
+            return Routed(main, np.stack([self._route[key] for key in cs.keys]),
+                          self.route_weight)
+        return main
 
 
 # -- the index file ----------------------------------------------------------------------------

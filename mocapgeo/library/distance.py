@@ -37,7 +37,7 @@ import numpy as np
 from mocapgeo.body.model import Motion
 from mocapgeo.errors import MocapError
 from mocapgeo.library.compute import compute_pairs
-from mocapgeo.library.dataset import CurveSet, MixedLayouts, rig_free
+from mocapgeo.library.dataset import CurveSet, MixedLayouts, Preparation, rig_free
 from mocapgeo.library.motion_curves import (
     DEFAULT_CHANNELS,
     DEFAULT_FEATURES,
@@ -169,15 +169,18 @@ def distance_matrix(inputs, opts: DistanceOptions | None = None, jobs: int = 1, 
 def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: int = 1,
             cache=None, progress=None, on_failure=None, asf: str | None = None,
             on_error=None, scheduler: str | None = None,
-            note: Callable[[str], None] | None = None) -> tuple[str, list[str], np.ndarray]:
+            note: Callable[[str], None] | None = None,
+            preparation: Preparation | None = None) -> tuple[str, list[str], np.ndarray]:
     """The ``k`` motions of ``inputs`` nearest to ``probe`` (a path or a Motion), without the
     full matrix.
 
     Returns (probe name, names, distances) sorted by distance then name.  Entries with the
     probe's own content (the same file) are left out.  shape: the exact search of
     :mod:`mocapgeo.library.search` (lower bounds prune, the answer is the full scan's; note(msg)
-    is told how many distances it computed); the others compute every distance.  Other
-    arguments as distance_matrix.
+    is told how many distances it computed); the others compute every distance.  Every curve
+    is prepared once, by ``preparation`` (a new :class:`Preparation` of the metric when None;
+    one given must be of the metric and of the curves' route weight).  Other arguments as
+    distance_matrix.
     """
     if k < 1:
         raise MocapError(f"-k must be at least 1, not {k}")
@@ -185,16 +188,18 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
     from mocapgeo.library.dataset import is_index, load_set, motion_set
 
     if isinstance(probe, Motion):
-        probe_set = motion_set([probe], opts.curve)
+        p = motion_set([probe], opts.curve)
     else:
-        probe_set = load_set([str(probe)], opts.curve, asf=asf)
-    p, _ = prepared_set(probe_set, opts.metric, None)
+        p = load_set([str(probe)], opts.curve, asf=asf)
     db = gather(inputs, opts.curve, asf=asf, on_error=on_error)
     if p.options != db.options or p.layouts[0] not in db.layouts:
         curve = rig_free(opts.curve)
         opts = replace(opts, curve=curve)
         p = load_set([probe], curve, asf=asf)
         db = gather(db.paths, curve, asf=asf, on_error=on_error)
+    if preparation is None:
+        preparation = Preparation(opts.metric, p.options.route_weight)
+    prepared_set(p, opts.metric, None, preparation)
     keep = [i for i, key in enumerate(db.keys) if key != p.keys[0]]
     if not keep:
         raise MocapError("the database holds nothing but the probe itself")
@@ -209,21 +214,21 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
                 stored.update(search.load_shape_norms(str(path)))
 
         def pruned_search(db):
-            return search.knn(p, db, k, opts, norms=search.norms_for(db, stored), jobs=jobs,
-                              cache=_open_cache(cache, opts), on_failure=on_failure,
-                              scheduler=scheduler)
+            return search.knn(p, db, k, opts, norms=search.norms_for(db, stored, preparation),
+                              jobs=jobs, cache=_open_cache(cache, opts), on_failure=on_failure,
+                              scheduler=scheduler, preparation=preparation)
 
         try:
             found = pruned_search(db)
         except CurveError:            # a take with no shape curve: named, then left out
-            found = pruned_search(prepared_set(db, opts.metric, on_error)[0])
+            found = pruned_search(prepared_set(db, opts.metric, on_error, preparation)[0])
         if progress:
             progress(found.computed, found.computed)
         if note:
             note(f"computed {found.computed} of {found.candidates} distances (the lower bound"
                  f" pruned {100 * found.pruned:.0f} %)")
         return p.names[0], found.names, found.distances
-    cs, prepared = prepared_set(CurveSet.concat([p, db]), opts.metric, on_error)
+    cs, prepared = prepared_set(CurveSet.concat([p, db]), opts.metric, on_error, preparation)
     db = cs.subset(range(1, len(cs)))
     failures = _Failures(on_failure)
     values = compute_pairs(cs, [(0, j) for j in range(1, len(cs))], opts, jobs=jobs,
@@ -298,17 +303,29 @@ def gather(inputs, curve_opts: CurveOptions, asf: str | None = None,
     return cs.subset(order)
 
 
-def prepared_set(cs: CurveSet, metric: str, on_error: Callable[[MocapError], None] | None):
+def prepared_set(cs: CurveSet, metric: str, on_error: Callable[[MocapError], None] | None,
+                 preparation: Preparation | None = None):
     """(cs, its prepared curves for ``metric``) without the motions whose curve cannot be
     prepared.
 
     Each such motion is a MocapError naming its file (a take of two frames, NaN curves in an
     index): raised at once without ``on_error``, else handed to it and the motion left out.
+    preparation: a :class:`Preparation` of ``metric`` and the set's route weight that prepares
+    the curves (and keeps them); without it, :func:`metric_data`.
     """
     from mocapgeo.library.dataset import CurveError, metric_data
 
+    if preparation is None:
+        def prepare(s):
+            return metric_data(s.curves, metric, s.options.route_weight)
+    elif (preparation.metric, preparation.route_weight) != (metric, cs.options.route_weight):
+        raise MocapError(f"a preparation for {preparation.metric} with route weight "
+                         f"{preparation.route_weight:g} cannot prepare {metric} curves with "
+                         f"route weight {cs.options.route_weight:g}")
+    else:
+        prepare = preparation.of
     try:
-        return cs, metric_data(cs.curves, metric, cs.options.route_weight)
+        return cs, prepare(cs)
     except CurveError as e:
         bad = dict(e.bad)
     errors = [MocapError(f"no {metric} curve can be made of it: {why}", cs.paths[i])
@@ -321,7 +338,9 @@ def prepared_set(cs: CurveSet, metric: str, on_error: Callable[[MocapError], Non
     if not keep:
         raise MocapError("no motion could be read")
     cs = cs.subset(keep)
-    return cs, metric_data(cs.curves, metric, cs.options.route_weight)
+    return cs, prepare(cs)
+
+
 def _is_path(x) -> bool:
     return isinstance(x, (str, os.PathLike))
 

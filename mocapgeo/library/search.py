@@ -1,6 +1,7 @@
 """Exact K nearest neighbours under the shape metric, pruned by a lower bound.
 
     shape_norms(curves, route_weight) -> (N, n) per-coordinate norms of the shape SRVs
+    prepared_norms(prepared) -> the same of curves already prepared (metric_data)
     lower_bounds(probe_norms, probe_route, norms, routes, weight, M) -> (N,) radians
     knn(probe, db, k, opts, ...) -> Neighbours (names, distances, how many were computed)
 
@@ -41,9 +42,15 @@ ROUND = 16
 def shape_norms(curves: np.ndarray, route_weight: float) -> tuple[np.ndarray, np.ndarray | None]:
     """Per-coordinate L2 norms (N, n) of the shape metric's unit SRVs of (N, M+1, n') curves,
     rows of unit length, and the route SRVs (N, M, ROUTE_DIMS) (None without a route)."""
-    from mocapgeo.library.dataset import Routed, metric_data
+    from mocapgeo.library.dataset import metric_data
 
-    prepared = metric_data(curves, "shape", route_weight)
+    return prepared_norms(metric_data(curves, "shape", route_weight))
+
+
+def prepared_norms(prepared) -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`shape_norms` of the shape metric's ``metric_data`` (or a Preparation's)."""
+    from mocapgeo.library.dataset import Routed
+
     main = prepared.main if isinstance(prepared, Routed) else prepared
     norms = np.stack([_norms(p.q) for p in main]) if len(main) else np.zeros((0, 0))
     return norms, (prepared.route if isinstance(prepared, Routed) else None)
@@ -61,11 +68,16 @@ def load_shape_norms(path: str) -> dict[str, np.ndarray]:
     return dict(zip(keys, norms))
 
 
-def norms_for(cs, stored: dict[str, np.ndarray]) -> np.ndarray:
+def norms_for(cs, stored: dict[str, np.ndarray], preparation=None) -> np.ndarray:
     """:func:`shape_norms` (N, n) of CurveSet ``cs``: the stored ones by content key, the rest
-    computed."""
+    computed (by ``preparation``, a :class:`mocapgeo.library.dataset.Preparation` of the shape
+    metric, when given: a search that follows then prepares none of them again)."""
     missing = [i for i, key in enumerate(cs.keys) if key not in stored]
-    fresh = shape_norms(cs.curves[missing], cs.options.route_weight)[0] if missing else None
+    fresh = None
+    if missing and preparation is None:
+        fresh = shape_norms(cs.curves[missing], cs.options.route_weight)[0]
+    elif missing:
+        fresh = prepared_norms(preparation.of(cs.subset(missing)))[0]
     out = [None] * len(cs)
     for r, i in enumerate(missing):
         out[i] = fresh[r]
@@ -125,24 +137,32 @@ class Neighbours:
 
 
 def knn(probe, db, k: int, opts, norms: np.ndarray | None = None, jobs: int = 1, cache=None,
-        on_failure=None, scheduler: str | None = None) -> Neighbours:
+        on_failure=None, scheduler: str | None = None, preparation=None) -> Neighbours:
     """The k entries of CurveSet ``db`` nearest to the one-curve CurveSet ``probe`` (shape).
 
     norms: :func:`shape_norms` of ``db`` (an index stores them; computed here when None: then
-    every entry is prepared once, but only the unpruned pairs are computed).  Other arguments as
+    every entry is prepared, but only the unpruned pairs are computed).  preparation: the
+    :class:`mocapgeo.library.dataset.Preparation` (shape metric, the curves' route weight) that
+    prepares every curve the search needs, once; a new one when None.  Other arguments as
     :func:`mocapgeo.library.compute.compute_pairs`.  A failed pair raises MocapError.
     """
-    from mocapgeo.library.dataset import CurveSet
     from mocapgeo.library.compute import compute_pairs
+    from mocapgeo.library.dataset import CurveSet, Preparation
 
     if opts.metric != "shape":
         raise MocapError(f"the pruned search needs the shape metric, not {opts.metric}")
     weight = probe.options.route_weight
+    if preparation is None:
+        preparation = Preparation("shape", weight)
+    elif (preparation.metric, preparation.route_weight) != ("shape", weight):
+        raise MocapError(f"a preparation for {preparation.metric} with route weight "
+                         f"{preparation.route_weight:g} cannot serve the shape search with "
+                         f"route weight {weight:g}")
     if norms is None:
-        norms, routes = shape_norms(db.curves, weight)
+        norms, routes = prepared_norms(preparation.of(db))
     else:
         routes = route_srvs(db.curves) if weight > 0 else None
-    p_norms, p_route = shape_norms(probe.curves, weight)
+    p_norms, p_route = prepared_norms(preparation.of(probe))
     bounds = lower_bounds(p_norms[0], None if p_route is None else p_route[0], norms, routes,
                           weight, probe.options.samples)
     order = np.argsort(bounds, kind="stable")
@@ -157,7 +177,7 @@ def knn(probe, db, k: int, opts, norms: np.ndarray | None = None, jobs: int = 1,
         take = order[done:min(stop, done + max(ROUND, k, done))]
         cs = CurveSet.concat([probe, db.subset(take)])
         values = compute_pairs(cs, [(0, j) for j in range(1, len(cs))], opts, jobs=jobs,
-                               cache=cache, scheduler=scheduler,
+                               cache=cache, scheduler=scheduler, prepared=preparation.of(cs),
                                on_failure=lambda i, j, msg, cs=cs: failed.append(
                                    f"{cs.paths[i]} x {cs.paths[j]}: {msg}"))
         if failed:
