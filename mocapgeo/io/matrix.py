@@ -33,6 +33,7 @@ import csv
 import io
 import json
 import os
+import sys
 import zipfile
 from dataclasses import dataclass, field
 
@@ -41,6 +42,7 @@ import numpy as np
 from mocapgeo.errors import MocapError
 from mocapgeo.io import open_input, read_bytes
 from mocapgeo.io.atomic import write_bytes, write_text
+from mocapgeo.io.npz import open_npz
 from mocapgeo.io.numbers import MAX_COUNT_DIGITS, fmt
 
 MATRIX_FORMATS = ("csv", "json", "npz")
@@ -241,7 +243,7 @@ def read_matrix(source: str) -> DistanceMatrix:
     if "\n" in source or source.lstrip().startswith("{"):
         text, where = source, "<text>"
     elif source != "-" and _starts_with_zip(source):
-        dm = _parse_npz(read_bytes(source), source)
+        dm = _parse_npz(source, source)
         _check(dm, source)
         return dm
     elif source != "-" and not _starts_with_brace(source):
@@ -276,8 +278,9 @@ SNIFF_CHUNK = 1 << 16
 
 
 def _starts_with_zip(path: str) -> bool:
-    """Whether the file starts with a zip file's signature (an NPZ matrix)."""
-    with open_input(path) as fh:
+    """Whether the file starts with a zip file's signature (an NPZ matrix: its size is bounded
+    by its contents, :func:`mocapgeo.io.npz.open_npz`)."""
+    with open_input(path, limit=sys.maxsize) as fh:
         return fh.read(len(ZIP_MAGIC)) == ZIP_MAGIC
 
 
@@ -384,16 +387,16 @@ def is_npz_matrix(path: str) -> bool:
     if not str(path).lower().endswith(".npz"):
         return False
     try:
-        with np.load(path, allow_pickle=False) as z:
+        with open_npz(path) as z:
             return "format" in z.files and str(z["format"]) == NPZ_TAG
-    except (ValueError, OSError, KeyError, EOFError, zipfile.BadZipFile):
+    except (MocapError, ValueError, OSError, KeyError, EOFError, zipfile.BadZipFile):
         return False
 
 
-def _parse_npz(raw: bytes, where: str) -> DistanceMatrix:
-    """The matrix of an NPZ file's bytes (module docstring); never unpickles."""
+def _parse_npz(source, where: str) -> DistanceMatrix:
+    """The matrix of an NPZ file (a path, or its bytes; module docstring); never unpickles."""
     try:
-        with np.load(io.BytesIO(raw), allow_pickle=False) as z:
+        with open_npz(source, where) as z:
             if "format" not in z.files or str(z["format"]) != NPZ_TAG:
                 raise MocapError(f"not a distance matrix (an npz needs format {NPZ_TAG!r})",
                                  where)

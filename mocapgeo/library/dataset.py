@@ -33,9 +33,6 @@ from mocapgeo.library.motion_curves import ROUTE_DIMS, CurveOptions, motion_curv
 
 #: largest closure residual |G(q)| accepted after projecting onto C^c
 CLOSURE_TOL = 1e-8
-#: most an index's curves may shrink when compressed: curves of real motions compress about
-#: 1.2 : 1 (float noise), so a far higher ratio is a file of zeros built to fill memory
-MAX_CURVES_COMPRESSION = 20
 #: tag and layout version of the index file; bump when its arrays change meaning
 INDEX_TAG = "mocapgeo-index-4"
 #: bytes read at a time when hashing a file
@@ -469,37 +466,36 @@ def save_index(cs: CurveSet, path: str, shape_norms: np.ndarray | None = None) -
 def load_index(path: str) -> CurveSet:
     """Read an index written by :func:`save_index` (MocapError if it is not one).
 
-    Refused: a file that is not regular (see :func:`mocapgeo.io.open_input`), curves that
-    compress beyond :data:`MAX_CURVES_COMPRESSION`, and curves whose shape disagrees with the
-    names or the sample count the index says it holds.
+    Refused: a file that is not regular, arrays beyond the bounds of
+    :func:`mocapgeo.io.npz.open_npz` (a decompression bomb; a large library is no bomb: the
+    bound grows with the file), and curves whose shape disagrees with the names or the sample
+    count the index says it holds.
     """
-    from mocapgeo.io import open_input
+    from mocapgeo.io.npz import open_npz
 
     try:
-        with open_input(path) as fh:
-            _check_compression(fh, path)
-            with np.load(fh, allow_pickle=False) as z:
-                if "tag" not in z.files or str(z["tag"]) != INDEX_TAG:
-                    raise MocapError(f"not a mocapgeo index (expected {INDEX_TAG}; rebuild it"
-                                     " with 'mocapgeo index')", path)
-                options = CurveOptions(int(z["samples"]), str(z["channels"]),
-                                       float(z["root_weight"]), float(z["heading_weight"]),
-                                       float(z["route_weight"]), str(z["features"]),
-                                       tuple(tuple(p) for p in z["joint_map"].tolist())
-                                       if "joint_map" in z.files else (),
-                                       float(z["smooth"]))
-                names, curves = tuple(z["names"].tolist()), z["curves"]
-                if not all(isinstance(n, str) and n.isprintable() and n for n in names):
-                    raise MocapError("its motion names must be non-empty, without control"
-                                     " characters; rebuild it", path)
-                if (curves.ndim != 3 or curves.shape[0] != len(names)
-                        or curves.shape[1] != options.samples + 1):
-                    raise MocapError(f"its curves have shape {curves.shape}, not ({len(names)},"
-                                     f" {options.samples + 1}, n) for {len(names)} motions of"
-                                     f" --samples {options.samples}; rebuild it", path)
-                return CurveSet(names, tuple(z["paths"].tolist()),
-                                tuple(z["sha256"].tolist()), tuple(z["keys"].tolist()),
-                                curves, options, tuple(z["layouts"].tolist()))
+        with open_npz(path) as z:
+            if "tag" not in z.files or str(z["tag"]) != INDEX_TAG:
+                raise MocapError(f"not a mocapgeo index (expected {INDEX_TAG}; rebuild it"
+                                 " with 'mocapgeo index')", path)
+            options = CurveOptions(int(z["samples"]), str(z["channels"]),
+                                   float(z["root_weight"]), float(z["heading_weight"]),
+                                   float(z["route_weight"]), str(z["features"]),
+                                   tuple(tuple(p) for p in z["joint_map"].tolist())
+                                   if "joint_map" in z.files else (),
+                                   float(z["smooth"]))
+            names, curves = tuple(z["names"].tolist()), z["curves"]
+            if not all(isinstance(n, str) and n.isprintable() and n for n in names):
+                raise MocapError("its motion names must be non-empty, without control"
+                                 " characters; rebuild it", path)
+            if (curves.ndim != 3 or curves.shape[0] != len(names)
+                    or curves.shape[1] != options.samples + 1):
+                raise MocapError(f"its curves have shape {curves.shape}, not ({len(names)},"
+                                 f" {options.samples + 1}, n) for {len(names)} motions of"
+                                 f" --samples {options.samples}; rebuild it", path)
+            return CurveSet(names, tuple(z["paths"].tolist()),
+                            tuple(z["sha256"].tolist()), tuple(z["keys"].tolist()),
+                            curves, options, tuple(z["layouts"].tolist()))
     except MocapError:
         raise
     except ValueError as e:
@@ -509,24 +505,6 @@ def load_index(path: str) -> CurveSet:
         raise MocapError(f"cannot read the index: {e}", path) from None
     except (OSError, KeyError, EOFError, TypeError, zipfile.BadZipFile, zlib.error) as e:
         raise MocapError(f"cannot read the index: {e}", path) from None
-
-
-def _check_compression(fh, path: str) -> None:
-    """Refuse an index whose curves would inflate far beyond real curves (``fh`` rewound;
-    a file that is no zip is left to :func:`numpy.load` to refuse)."""
-    try:
-        zf = zipfile.ZipFile(fh)
-    except zipfile.BadZipFile:
-        fh.seek(0)
-        return
-    with zf:
-        for info in zf.infolist():
-            if info.filename == "curves.npy" and info.file_size > MAX_CURVES_COMPRESSION * max(
-                    info.compress_size, 1):
-                raise MocapError(f"its curves inflate from {info.compress_size} to"
-                                 f" {info.file_size} bytes, beyond what curves of real motions"
-                                 " do; refused (rebuild it with 'mocapgeo index')", path)
-    fh.seek(0)
 
 
 def is_index(path: str) -> bool:

@@ -58,7 +58,9 @@ def prepared_norms(prepared) -> tuple[np.ndarray, np.ndarray | None]:
 
 def load_shape_norms(path: str) -> dict[str, np.ndarray]:
     """{content key: norms (n,)} stored in an index (empty if it holds none)."""
-    with np.load(path, allow_pickle=False) as z:
+    from mocapgeo.io.npz import open_npz
+
+    with open_npz(path) as z:
         if "shape_norms" not in z.files:
             return {}
         norms = z["shape_norms"]
