@@ -166,3 +166,18 @@ def test_a_preparation_equals_metric_data_and_keeps_what_it_made():
             pairs = np.array([[0, 1], [1, 2], [0, 3]])
             assert np.array_equal(pair_block(whole, pairs, metric)[0],
                                   pair_block(ref, pairs, metric)[0])
+
+
+def test_a_search_whose_pairs_are_cached_prepares_only_the_probe(tmp_path):
+    from mocapgeo.io.pair_cache import PairCache
+
+    cs = _synthetic_set(12, 24, 4)
+    opts = dist.DistanceOptions("shape", cs.options)
+    probe, db = cs.subset([0]), cs.subset(range(1, len(cs)))
+    norms = search.shape_norms(db.curves, cs.options.route_weight)[0]
+    cache = PairCache(str(tmp_path), opts.as_dict())
+    first = search.knn(probe, db, 3, opts, norms=norms, cache=cache)
+    prep = dataset.Preparation("shape", cs.options.route_weight)
+    again = search.knn(probe, db, 3, opts, norms=norms, cache=cache, preparation=prep)
+    assert prep.made == 1     # the probe's bound; every distance came from the cache
+    assert again.names == first.names and np.array_equal(again.distances, first.distances)

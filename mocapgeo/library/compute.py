@@ -46,7 +46,8 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts,
                   jobs: int = 1, cache=None,
                   progress: Callable[[int, int], None] | None = None,
                   on_failure: Callable[[int, int, str], None] | None = None,
-                  prepared=None, scheduler: str | None = None) -> np.ndarray:
+                  prepared=None, scheduler: str | None = None,
+                  preparation=None) -> np.ndarray:
     """Distances of ``pairs`` (indices into ``cs``) -> (P,) float64, NaN where a pair failed.
 
     opts: the :class:`mocapgeo.library.distance.DistanceOptions` (its ``metric`` is used).
@@ -57,6 +58,9 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts,
     total) is called as blocks finish; on_failure(i, j, message) for each failed pair.
     scheduler: run the blocks on Dask instead ('local' or tcp://HOST:PORT, see
     :mod:`mocapgeo.library.dask_backend`; ``jobs`` is then the LocalCluster's worker count).
+    prepared: the curves' ``metric_data``, if already made; else, when a pair is not in the
+    cache, ``preparation.of(cs)`` (a :class:`mocapgeo.library.dataset.Preparation`) or
+    ``metric_data``.
     """
     canon = np.array([canonical(cs.keys, i, j) for i, j in pairs], dtype=np.intp).reshape(-1, 2)
     values = np.full(len(canon), np.nan)
@@ -72,7 +76,9 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts,
         progress(done, total)
     if not todo:
         return values
-    if prepared is None:
+    if prepared is None and preparation is not None:
+        prepared = preparation.of(cs)
+    elif prepared is None:
         prepared = metric_data(cs.curves, opts.metric, cs.options.route_weight)
     todo = np.asarray(todo, dtype=np.intp)
     workers = max(1, min(int(jobs), len(todo)))

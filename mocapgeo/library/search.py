@@ -179,7 +179,7 @@ def knn(probe, db, k: int, opts, norms: np.ndarray | None = None, jobs: int = 1,
         take = order[done:min(stop, done + max(ROUND, k, done))]
         cs = CurveSet.concat([probe, db.subset(take)])
         values = compute_pairs(cs, [(0, j) for j in range(1, len(cs))], opts, jobs=jobs,
-                               cache=cache, scheduler=scheduler, prepared=preparation.of(cs),
+                               cache=cache, scheduler=scheduler, preparation=preparation,
                                on_failure=lambda i, j, msg, cs=cs: failed.append(
                                    f"{cs.paths[i]} x {cs.paths[j]}: {msg}"))
         if failed:
