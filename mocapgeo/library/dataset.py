@@ -399,7 +399,8 @@ class Preparation:
     of(cs) -> the prepared data of CurveSet ``cs``, in its order, equal to
     ``metric_data(cs.curves, metric, route_weight)``: the curves whose key is new are prepared
     (one metric_data call), the others are the values kept from before.  Raises CurveError
-    with indices into ``cs``.  made: how many curves it has prepared so far.
+    with indices into ``cs``.  made: how many curves it has prepared so far.  require(metric,
+    route_weight): MocapError unless it prepares for those.
     """
 
     def __init__(self, metric: str, route_weight: float = 0.0):
@@ -408,6 +409,13 @@ class Preparation:
         self.made = 0
         self._main: dict[str, object] = {}
         self._route: dict[str, np.ndarray] = {}
+
+    def require(self, metric: str, route_weight: float) -> Preparation:
+        if (self.metric, self.route_weight) != (metric, float(route_weight)):
+            raise MocapError(f"a preparation for {self.metric} with route weight "
+                             f"{self.route_weight:g} cannot prepare {metric} curves with route "
+                             f"weight {route_weight:g}")
+        return self
 
     def of(self, cs: CurveSet):
         new = {}

@@ -318,12 +318,8 @@ def prepared_set(cs: CurveSet, metric: str, on_error: Callable[[MocapError], Non
     if preparation is None:
         def prepare(s):
             return metric_data(s.curves, metric, s.options.route_weight)
-    elif (preparation.metric, preparation.route_weight) != (metric, cs.options.route_weight):
-        raise MocapError(f"a preparation for {preparation.metric} with route weight "
-                         f"{preparation.route_weight:g} cannot prepare {metric} curves with "
-                         f"route weight {cs.options.route_weight:g}")
     else:
-        prepare = preparation.of
+        prepare = preparation.require(metric, cs.options.route_weight).of
     try:
         return cs, prepare(cs)
     except CurveError as e:

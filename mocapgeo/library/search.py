@@ -154,12 +154,7 @@ def knn(probe, db, k: int, opts, norms: np.ndarray | None = None, jobs: int = 1,
     if opts.metric != "shape":
         raise MocapError(f"the pruned search needs the shape metric, not {opts.metric}")
     weight = probe.options.route_weight
-    if preparation is None:
-        preparation = Preparation("shape", weight)
-    elif (preparation.metric, preparation.route_weight) != ("shape", weight):
-        raise MocapError(f"a preparation for {preparation.metric} with route weight "
-                         f"{preparation.route_weight:g} cannot serve the shape search with "
-                         f"route weight {weight:g}")
+    preparation = (preparation or Preparation("shape", weight)).require("shape", weight)
     if norms is None:
         norms, routes = prepared_norms(preparation.of(db))
     else:
