@@ -156,20 +156,30 @@ def main(argv=None) -> int:
                 say(line)
     say(f"load average {os.getloadavg()[0]:.1f} at the end")
     if args.results:
-        command = " ".join(["bench/scale.py", *(argv if argv is not None else sys.argv[1:])])
-        RESULTS.write_text(
-            f"# Pairs per second against workers\n\nBack to [results](../results.md). Written by"
-            f" `{command}` ({len(cs)} motions; `--motions 58` is subject 16's whole matrix).\n\n"
-            "Each run computes the same pairs: serially in one process (`-j 1`, the baseline), "
-            "on the local process pool (`-j 2`), and on a Dask `LocalCluster` of 1 and of 2 "
-            "worker processes (one thread each, 127.0.0.1), as `mocapgeo distance --scheduler` "
-            "does. Cluster start-up is not counted. The last lines scale the measured rates "
-            f"to bigger libraries: on 2 cores at the best 2-process rate, and on "
-            f"{CLUSTER_WORKERS} workers at {CLUSTER_WORKERS} times the 1-worker rate (linear "
-            "scaling: the work is independent blocks of pairs, but a real cluster adds its "
-            "network and scheduler, so read that as a lower bound of the time).\n\n```\n"
-            + "\n".join(lines) + "\n```\n")
+        write_results(" ".join(["bench/scale.py", *(argv if argv is not None else sys.argv[1:])]),
+                      len(cs), lines)
     return 1 if failed else 0
+
+
+def write_results(command: str, n: int, lines: list[str]) -> None:
+    """docs/results/scale.md: what was run, how to read it, and the printed lines."""
+    RESULTS.write_text(f"""# Pairs per second against workers
+
+Back to [results](../results.md). Written by `{command}` ({n} motions; `--motions 58` is
+subject 16's whole matrix, the default 20 its first 20 takes).
+
+Each run computes the same pairs: serially in one process (`-j 1`, the baseline), on the local
+process pool (`-j 2`), and on a Dask `LocalCluster` of 1 and of 2 worker processes (one thread
+each, 127.0.0.1), as `mocapgeo distance --scheduler` does. Cluster start-up is not counted.
+The two cores are shared with other jobs: the load averages say how busy the machine was, and
+with a load above 2 a speed-up says as much about the other jobs as about the workers
+([dask](dask.md) has runs on a quiet machine). The last lines scale the measured rates to
+bigger libraries: on 2 cores at the best 2-process rate, and on {CLUSTER_WORKERS} workers at
+{CLUSTER_WORKERS} times the 1-worker rate (linear scaling: the work is independent blocks of
+pairs, but a real cluster adds its network and scheduler, so read that as the least time).
+
+```
+""" + "\n".join(lines) + "\n```\n")
 
 
 def duration(seconds: float) -> str:
