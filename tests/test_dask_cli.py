@@ -82,8 +82,8 @@ def test_a_worker_killed_mid_run_leaves_the_matrix_of_one_job(cluster, tmp_path)
         deadline = time.monotonic() + TIMEOUT
         while _cache_lines(cache) == 0 and job.poll() is None and time.monotonic() < deadline:
             time.sleep(0.02)
-        busy = [a for a, keys in client.processing().items() if keys] or sorted(pids)
-        victim = pids[busy[0]]
+        busy = [a for a, keys in client.processing().items() if keys]
+        victim = pids[(busy or sorted(pids))[0]]
         os.kill(victim, signal.SIGKILL)
         running = job.poll() is None
         _, err = job.communicate(timeout=TIMEOUT)
@@ -91,7 +91,7 @@ def test_a_worker_killed_mid_run_leaves_the_matrix_of_one_job(cluster, tmp_path)
         if job.poll() is None:
             job.kill()
             job.wait()
-    assert running, "the job ended before a worker could be killed: give it more pairs"
+    assert running and busy, "the job ended before a busy worker was killed: give it more pairs"
     if job.returncode != 0:   # Dask gave up: one line, and the finished blocks are kept
         lines = [ln for ln in err.splitlines() if ln.strip()]
         assert len(lines) == 1 and "Traceback" not in err, err
