@@ -38,8 +38,9 @@ def format_of(path: str, fmt: str | None = None) -> str:
     return ext
 
 
-#: the largest input file read, in bytes (motions, skeletons, labels, matrices, caches): a
-#: bound on memory for a file that is not what its name says
+#: the largest input file read, in bytes (motions, skeletons, labels, CSV and JSON matrices,
+#: caches): a bound on memory for a file that is not what its name says (an .npz is bounded by
+#: its own contents instead, :mod:`mocapgeo.io.npz`)
 MAX_INPUT_BYTES = 256 * 2**20
 
 
