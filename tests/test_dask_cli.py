@@ -80,9 +80,12 @@ def test_a_worker_killed_mid_run_leaves_the_matrix_of_one_job(cluster, tmp_path)
                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + TIMEOUT
-        while _cache_lines(cache) == 0 and job.poll() is None and time.monotonic() < deadline:
+        busy = []
+        # the first blocks are in the cache and a worker holds a block: kill that one
+        while not (_cache_lines(cache) and busy) and job.poll() is None \
+                and time.monotonic() < deadline:
             time.sleep(0.02)
-        busy = [a for a, keys in client.processing().items() if keys]
+            busy = [a for a, keys in client.processing().items() if keys]
         victim = pids[(busy or sorted(pids))[0]]
         os.kill(victim, signal.SIGKILL)
         running = job.poll() is None
