@@ -44,7 +44,7 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts,
                   jobs: int = 1, cache=None,
                   progress: Callable[[int, int], None] | None = None,
                   on_failure: Callable[[int, int, str], None] | None = None,
-                  prepared=None, scheduler: str | None = None, *,
+                  prepared=None, scheduler: str | None = None, preparation=None, *,
                   pool_min_seconds: float = POOL_MIN_SECONDS,
                   connect_timeout: str = dask_backend.CONNECT_TIMEOUT) -> np.ndarray:
     """Distances of ``pairs`` (indices into ``cs``) -> (P,) float64, NaN where a pair failed.
@@ -57,6 +57,9 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts,
     total) is called as blocks finish; on_failure(i, j, message) for each failed pair.
     scheduler: run the blocks on Dask instead ('local' or tcp://HOST:PORT, see
     :mod:`mocapgeo.library.dask_backend`; ``jobs`` is then the LocalCluster's worker count).
+    prepared: the curves' ``metric_data``, if already made; else, when a pair is not in the
+    cache, ``preparation.of(cs)`` (a :class:`mocapgeo.library.dataset.Preparation`) or
+    ``metric_data``.
     pool_min_seconds: estimated serial work (seconds) below which jobs > 1 still runs
     in-process; connect_timeout: how long to wait for the Dask scheduler (Dask's time syntax).
     """
@@ -74,7 +77,9 @@ def compute_pairs(cs: CurveSet, pairs: Sequence[tuple[int, int]], opts,
         progress(done, total)
     if not todo:
         return values
-    if prepared is None:
+    if prepared is None and preparation is not None:
+        prepared = preparation.of(cs)
+    elif prepared is None:
         prepared = metric_data(cs.curves, opts.metric, cs.options.route_weight)
     todo = np.asarray(todo, dtype=np.intp)
     workers = max(1, min(int(jobs), len(todo)))

@@ -3,6 +3,7 @@
     CurveSet                                 names, file sha256s, content keys, curves (N, M+1, n)
     load_set(paths, options, ...) -> CurveSet
     metric_data(curves, metric, route_weight) -> (N, ...) or Routed
+    Preparation(metric, route_weight).of(cs) the same of a CurveSet, each curve prepared once
     motion_set(motions, options) -> CurveSet  the same of Motions in memory
                                              per-metric arrays that the pair functions read
     save_index(cs, path) / load_index(path)  the ``mocapgeo index`` file (.npz, no pickle)
@@ -32,6 +33,7 @@ from mocapgeo import __version__
 from mocapgeo.errors import MocapError
 from mocapgeo.io import find_asf, load, load_skeleton, open_input
 from mocapgeo.io.atomic import write_bytes
+from mocapgeo.io.npz import open_npz
 from mocapgeo.library.motion_curves import ROUTE_DIMS, CurveOptions, motion_curve
 from mocapgeo.manifold import closed as closed_curves
 from mocapgeo.manifold import curves as mc
@@ -40,9 +42,6 @@ from mocapgeo.manifold.curves import srv
 
 #: largest closure residual |G(q)| accepted after projecting onto C^c
 CLOSURE_TOL = 1e-8
-#: most an index's curves may shrink when compressed: curves of real motions compress about
-#: 1.2 : 1 (float noise), so a far higher ratio is a file of zeros built to fill memory
-MAX_CURVES_COMPRESSION = 20
 #: tag and layout version of the index file; bump when its arrays change meaning
 INDEX_TAG = "mocapgeo-index-4"
 #: bytes read at a time when hashing a file
@@ -388,6 +387,60 @@ def metric_data(curves: np.ndarray, metric: str, route_weight: float = 0.0):
     return out if metric == "shape" else np.stack(out)
 
 
+class Preparation:
+    """The :func:`metric_data` of curves by content key: each curve is prepared once, however
+    many sets it is asked for in (a search asks for the probe and each batch of candidates).
+
+    of(cs) -> the prepared data of CurveSet ``cs``, in its order, equal to
+    ``metric_data(cs.curves, metric, route_weight)``: the curves whose key is new are prepared
+    (one metric_data call), the others are the values kept from before.  Raises CurveError
+    with indices into ``cs``.  made: how many curves it has prepared so far.  require(metric,
+    route_weight): MocapError unless it prepares for those.
+    """
+
+    def __init__(self, metric: str, route_weight: float = 0.0):
+        self.metric = metric
+        self.route_weight = float(route_weight)
+        self.made = 0
+        self._main: dict[str, object] = {}
+        self._route: dict[str, np.ndarray] = {}
+
+    def require(self, metric: str, route_weight: float) -> Preparation:
+        if (self.metric, self.route_weight) != (metric, float(route_weight)):
+            raise MocapError(f"a preparation for {self.metric} with route weight "
+                             f"{self.route_weight:g} cannot prepare {metric} curves with route "
+                             f"weight {route_weight:g}")
+        return self
+
+    def of(self, cs: CurveSet):
+        new = {}
+        for i, key in enumerate(cs.keys):
+            if key not in self._main:
+                new.setdefault(key, i)
+        if new:
+            rows = list(new.values())
+            try:
+                fresh = metric_data(cs.curves[rows], self.metric, self.route_weight)
+            except CurveError as e:
+                raise CurveError([(rows[r], why) for r, why in e.bad]) from None
+            routed = isinstance(fresh, Routed)
+            main = fresh.main if routed else fresh
+            for r, key in enumerate(new):
+                self._main[key] = main[r]
+                if routed:
+                    self._route[key] = fresh.route[r]
+            self.made += len(rows)
+        if not len(cs):
+            return metric_data(cs.curves, self.metric, self.route_weight)
+        main = [self._main[key] for key in cs.keys]
+        if self.metric != "shape":
+            main = np.stack(main)
+        if self.route_weight > 0:
+            return Routed(main, np.stack([self._route[key] for key in cs.keys]),
+                          self.route_weight)
+        return main
+
+
 # -- the index file ----------------------------------------------------------------------------
 
 def save_index(cs: CurveSet, path: str, shape_norms: np.ndarray | None = None) -> None:
@@ -412,35 +465,34 @@ def save_index(cs: CurveSet, path: str, shape_norms: np.ndarray | None = None) -
 def load_index(path: str) -> CurveSet:
     """Read an index written by :func:`save_index` (MocapError if it is not one).
 
-    Refused: a file that is not regular (see :func:`mocapgeo.io.open_input`), curves that
-    compress beyond :data:`MAX_CURVES_COMPRESSION`, and curves whose shape disagrees with the
-    names or the sample count the index says it holds.
+    Refused: a file that is not regular, arrays beyond the bounds of
+    :func:`mocapgeo.io.npz.open_npz` (a decompression bomb; a large library is no bomb: the
+    bound grows with the file), and curves whose shape disagrees with the names or the sample
+    count the index says it holds.
     """
     try:
-        with open_input(path) as fh:
-            _check_compression(fh, path)
-            with np.load(fh, allow_pickle=False) as z:
-                if "tag" not in z.files or str(z["tag"]) != INDEX_TAG:
-                    raise MocapError(f"not a mocapgeo index (expected {INDEX_TAG}; rebuild it"
-                                     " with 'mocapgeo index')", path)
-                options = CurveOptions(int(z["samples"]), str(z["channels"]),
-                                       float(z["root_weight"]), float(z["heading_weight"]),
-                                       float(z["route_weight"]), str(z["features"]),
-                                       tuple(tuple(p) for p in z["joint_map"].tolist())
-                                       if "joint_map" in z.files else (),
-                                       float(z["smooth"]))
-                names, curves = tuple(z["names"].tolist()), z["curves"]
-                if not all(isinstance(n, str) and n.isprintable() and n for n in names):
-                    raise MocapError("its motion names must be non-empty, without control"
-                                     " characters; rebuild it", path)
-                if (curves.ndim != 3 or curves.shape[0] != len(names)
-                        or curves.shape[1] != options.samples + 1):
-                    raise MocapError(f"its curves have shape {curves.shape}, not ({len(names)},"
-                                     f" {options.samples + 1}, n) for {len(names)} motions of"
-                                     f" --samples {options.samples}; rebuild it", path)
-                return CurveSet(names, tuple(z["paths"].tolist()),
-                                tuple(z["sha256"].tolist()), tuple(z["keys"].tolist()),
-                                curves, options, tuple(z["layouts"].tolist()))
+        with open_npz(path) as z:
+            if "tag" not in z.files or str(z["tag"]) != INDEX_TAG:
+                raise MocapError(f"not a mocapgeo index (expected {INDEX_TAG}; rebuild it"
+                                 " with 'mocapgeo index')", path)
+            options = CurveOptions(int(z["samples"]), str(z["channels"]),
+                                   float(z["root_weight"]), float(z["heading_weight"]),
+                                   float(z["route_weight"]), str(z["features"]),
+                                   tuple(tuple(p) for p in z["joint_map"].tolist())
+                                   if "joint_map" in z.files else (),
+                                   float(z["smooth"]))
+            names, curves = tuple(z["names"].tolist()), z["curves"]
+            if not all(isinstance(n, str) and n.isprintable() and n for n in names):
+                raise MocapError("its motion names must be non-empty, without control"
+                                 " characters; rebuild it", path)
+            if (curves.ndim != 3 or curves.shape[0] != len(names)
+                    or curves.shape[1] != options.samples + 1):
+                raise MocapError(f"its curves have shape {curves.shape}, not ({len(names)},"
+                                 f" {options.samples + 1}, n) for {len(names)} motions of"
+                                 f" --samples {options.samples}; rebuild it", path)
+            return CurveSet(names, tuple(z["paths"].tolist()),
+                            tuple(z["sha256"].tolist()), tuple(z["keys"].tolist()),
+                            curves, options, tuple(z["layouts"].tolist()))
     except MocapError:
         raise
     except ValueError as e:
@@ -450,24 +502,6 @@ def load_index(path: str) -> CurveSet:
         raise MocapError(f"cannot read the index: {e}", path) from None
     except (OSError, KeyError, EOFError, TypeError, zipfile.BadZipFile, zlib.error) as e:
         raise MocapError(f"cannot read the index: {e}", path) from None
-
-
-def _check_compression(fh, path: str) -> None:
-    """Refuse an index whose curves would inflate far beyond real curves (``fh`` rewound;
-    a file that is no zip is left to :func:`numpy.load` to refuse)."""
-    try:
-        zf = zipfile.ZipFile(fh)
-    except zipfile.BadZipFile:
-        fh.seek(0)
-        return
-    with zf:
-        for info in zf.infolist():
-            if info.filename == "curves.npy" and info.file_size > MAX_CURVES_COMPRESSION * max(
-                    info.compress_size, 1):
-                raise MocapError(f"its curves inflate from {info.compress_size} to"
-                                 f" {info.file_size} bytes, beyond what curves of real motions"
-                                 " do; refused (rebuild it with 'mocapgeo index')", path)
-    fh.seek(0)
 
 
 def is_index(path: str) -> bool:
