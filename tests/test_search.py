@@ -136,10 +136,11 @@ def test_query_on_files_prepares_each_curve_once(metric):
     files = sorted(str(p) for p in SAMPLES.glob("*.amc"))
     opts = dist.options(metric, 24)
     prep = dataset.Preparation(metric, opts.curve.route_weight)
-    probe, names, values = dist.nearest(files[1], files, 2, opts, preparation=prep)
+    got = dist.nearest(files[1], files, 2, opts, preparation=prep)
     assert prep.made == len(files)   # the probe and the two others, once each
     ref = dist.nearest(files[1], files, 2, opts)
-    assert probe == ref[0] and names == ref[1] and np.array_equal(values, ref[2])
+    assert got.probe == ref.probe and got.names == ref.names
+    assert np.array_equal(got.distances, ref.distances)
     with pytest.raises(dist.MocapError, match="cannot prepare"):
         dist.nearest(files[1], files, 2, opts, preparation=dataset.Preparation("l2"))
 

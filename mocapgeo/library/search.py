@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mocapgeo.errors import MocapError
+from mocapgeo.io.npz import open_npz
 from mocapgeo.library.compute import compute_pairs
 from mocapgeo.library.dataset import CurveSet, Preparation, Routed, metric_data
 from mocapgeo.library.motion_curves import ROUTE_DIMS
@@ -58,8 +59,6 @@ def prepared_norms(prepared) -> tuple[np.ndarray, np.ndarray | None]:
 
 def load_shape_norms(path: str) -> dict[str, np.ndarray]:
     """{content key: norms (n,)} stored in an index (empty if it holds none)."""
-    from mocapgeo.io.npz import open_npz
-
     with open_npz(path) as z:
         if "shape_norms" not in z.files:
             return {}
