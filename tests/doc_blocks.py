@@ -1,7 +1,7 @@
 """Run the examples of the README and of the pages in docs/: each ```console block's
-``$ command`` lines (their output follows them) and each ```python block (what it prints is the
-```text block right after it, if any), in a scratch copy of the project's ``data/`` with the
-shared data set linked beside it as ``../shared``.
+``$ command`` lines (what they print, on stdout and stderr, follows them) and each ```python
+block (what it prints is the ```text block right after it, if any), in a scratch copy of the
+project's ``data/`` with the shared data set linked beside it as ``../shared``.
 
     python tests/doc_blocks.py [PAGE...]           check: exit 1 and a diff when an output differs
     python tests/doc_blocks.py --write [PAGE...]   refresh the outputs of the pages in place
@@ -127,7 +127,7 @@ def run_page(text: str) -> tuple[str, list[str]]:
             if lang == "console":
                 for shown in commands(body):
                     cmd = "\n".join(shown)[2:]
-                    p = _run(["bash", "-c", cmd + " 2>&1"], work, bin_dir)
+                    p = _run(["bash", "-c", "{ " + cmd + "\n} 2>&1"], work, bin_dir)
                     if p.returncode != 0:
                         problems.append(f"exit {p.returncode}: {cmd}\n{p.stdout}{p.stderr}")
                     new.extend(shown)
