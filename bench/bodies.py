@@ -199,13 +199,31 @@ def loop_rows(motion, name, rng) -> list[str]:
         a = loopify(motion)
         b = loopify(reexpress(motion, flips, turns))
     except MocapError as e:
-        return [f"| {name} | refused: {e.message} | | | | |"]
+        return [f"| {name} | refused: {e.message} | | | | | | |"]
     gap = np.max(np.abs(world_positions(a.motion) - world_positions(b.motion)))
     gap /= skeleton_height(sk)
-    r = a.report
+    r = a.report.to_dict()
     return [(f"| {name} | {gap:.1e} | {r['change']['pose_max_heights']:.3f} | "
+             f"{r['before']['world_gap_max_heights'] / 2:.3f} | "
              f"{r['before']['world_accel_ratio']:.2f} | {r['after']['world_accel_ratio']:.2f} | "
-             f"{r['after']['velocity_gap_deg_s']:.0f} |")]
+             f"{root_seam(motion, a):.2f} | {r['after']['velocity_gap_deg_s']:.0f} |")]
+
+
+def root_seam(motion, result) -> float:
+    """The root's world acceleration (in place) where the loop wraps, over the larger of its
+    median inside the loop and the capture's own at the window's last frame."""
+    from mocapgeo.body.kinematics import world_positions
+    from mocapgeo.body.rotations import continuous_euler
+    from mocapgeo.loop.loopify import in_place_motions
+
+    before, after = in_place_motions(continuous_euler(motion), result)
+    w = world_positions(after)[:-1, 0]
+    played = np.concatenate([w[-2:], w, w[:1]])
+    acc = np.linalg.norm(played[2:] - 2 * played[1:-1] + played[:-2], axis=-1)
+    c = world_positions(before)[-3:, 0]
+    captured = np.linalg.norm(c[2] - 2 * c[1] + c[0])
+    seam, scale = max(acc[0], acc[1]), max(np.median(acc[2:-1]), captured)
+    return float(seam / scale) if scale > 0 else 1.0    # a root that does not move: as smooth
 
 
 def rotations() -> list[str]:
@@ -213,8 +231,9 @@ def rotations() -> list[str]:
 
     rng = np.random.default_rng(0)
     lines = [("| take | loop of re-expressed input vs loop (heights) | pose change (heights) | "
-              "seam accel / median, before | after | velocity gap after (deg/s) |"),
-             "|---|---|---|---|---|---|"]
+              "half the window's world gap (heights) | seam accel / median, before | after | "
+              "root seam accel / max(median, capture's) | velocity gap after (deg/s) |"),
+             "|---|---|---|---|---|---|---|---|"]
     files = [p for p in sorted((SHARED / "bvh").rglob("*.bvh")) if "crlf" not in str(p)]
     for f in files:
         lines += loop_rows(load(str(f)), str(f.relative_to(SHARED)), rng)
@@ -243,8 +262,11 @@ def main(argv=None) -> int:
     out += ["", "## Rotations: loopify on re-expressed files and the world-space seam", "",
             ("Re-expressed: half the (frame, joint) triples written as the other Euler triple, "
              "channels +-360 at random. Pose change: the loop against the input window, joint "
-             "positions in place (body heights). Seam accel: the joints' world acceleration "
-             "where the loop wraps over its median inside."), ""]
+             "positions in place (body heights); a closed loop can come no nearer its window "
+             "than half the window's own world gap. Seam accel: the joints' world acceleration "
+             "where the loop wraps over its median inside; root seam accel: the root's there "
+             "over the larger of its median and the capture's own at the window's last frame "
+             "(1 = as smooth as the loop inside or the capture there)."), ""]
     out += rotations()
     out += ["", f"Total {time.perf_counter() - t0:.0f} s on this machine.", ""]
     text = "\n".join(out)

@@ -6,7 +6,7 @@ Generated inputs (in a temporary folder, never committed), each with 3 frames:
   and an AMC of them; again with an ``axis`` on every bone, as CMU skeletons have (then
   ``to_bvh`` re-expresses every joint's angles);
 - ``BVH chain``: n joints, each the child of the one before, an End Site at the end;
-- ``BVH leaves``: n - 1 joints under one joint, each a leaf with zero offset and no End Site
+- ``BVH leaves``: n - 1 joints under the root, each a leaf with zero offset and no End Site
   (the End Sites that ``to_bvh`` adds need the skeleton's height: one forward kinematics);
 - the baseline, measured in the same run: the sample take ``16_15.amc`` (31 joints) cut to its
   first 3 frames, as AMC and as the BVH ``write_bvh`` makes of it.
@@ -38,9 +38,12 @@ from mocapgeo.threads import single_blas_thread
 
 single_blas_thread()              # one BLAS thread, as the command line runs (before numpy)
 
-from _paths import ROOT, SAMPLES
+from _paths import ROOT, SAMPLES, publish
 
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests" / "hostile"))     # the generators of the hostile tests
+
+from _tool import big_bvh, chain_amc, chain_asf
 
 from mocapgeo.body.convert import to_bvh
 from mocapgeo.cli.info import describe
@@ -50,43 +53,6 @@ RESULTS = ROOT / "docs" / "results" / "hostile.md"
 #: frames of every generated take and of the cut baseline
 FRAMES = 3
 BASELINE_TAKE = SAMPLES / "16_15.amc"
-
-
-def chain_asf(n: int, axis: str = "0 0 0") -> str:
-    """The sample skeleton's header with n bones in one chain, each with this ``axis``."""
-    text = (SAMPLES / "16.asf").read_text()
-    head = text[:text.index(":bonedata")]
-    bones = "".join(f"  begin\n     id {i + 1}\n     name b{i}\n     direction 0 1 0\n"
-                    f"     length 1\n     axis {axis} XYZ\n    dof rx\n  end\n" for i in range(n))
-    chain = "  root b0\n" + "".join(f"  b{i} b{i + 1}\n" for i in range(n - 1))
-    return head + ":bonedata\n" + bones + ":hierarchy\n  begin\n" + chain + "  end\n"
-
-
-def chain_amc(n: int) -> str:
-    """FRAMES frames of the chain's root and n bones."""
-    out = [":FULLY-SPECIFIED", ":DEGREES"]
-    for f in range(1, FRAMES + 1):
-        out += [str(f), "root 0 0 0 0 0 0"] + [f"b{i} {(i * f) % 7}" for i in range(n)]
-    return "\n".join(out) + "\n"
-
-
-def bvh(n: int, shape: str) -> str:
-    """A BVH of n joints (``chain`` or ``leaves``, see the module), FRAMES frames."""
-    rot = "CHANNELS 3 Zrotation Xrotation Yrotation"
-    out = ["HIERARCHY", "ROOT Hips", "{", "\tOFFSET 0 0 0",
-           "\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"]
-    if shape == "chain":
-        for i in range(n - 1):
-            out += [f"JOINT j{i}", "{", "OFFSET 0 1 0", rot]
-        out += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * n
-    else:
-        out += ["\tJOINT Spine", "\t{", "\t\tOFFSET 0 1 0", "\t\t" + rot]
-        for i in range(n - 2):
-            out += [f"\t\tJOINT j{i}", "\t\t{", "\t\t\tOFFSET 0 0 0", "\t\t\t" + rot, "\t\t}"]
-        out += ["\t}", "}"]
-    out += ["MOTION", f"Frames: {FRAMES}", "Frame Time: 0.0083333"]
-    out += [" ".join(str((k * f) % 5) for k in range(3 * n + 3)) for f in range(FRAMES)]
-    return "\n".join(out) + "\n"
 
 
 def baseline_files(folder: str) -> tuple[str, str]:
@@ -149,7 +115,7 @@ def main(argv=None) -> int:
 
         sample_amc, sample_bvh = baseline_files(tmp)
         sample_asf = os.path.join(tmp, "sample.asf")
-        chain = put("chain.amc", chain_amc(args.chain))
+        chain = put("chain.amc", chain_amc(args.chain, FRAMES))
         chain_sk = put("chain.asf", chain_asf(args.chain))
         cases = [
             (f"sample 16_15.amc ({FRAMES} frames)", sample_amc, sample_asf),
@@ -157,9 +123,10 @@ def main(argv=None) -> int:
             (f"ASF chain, {args.chain} bones", chain, chain_sk),
             (f"ASF chain, {args.chain} bones, axis 0 0 30", chain,
              put("chainx.asf", chain_asf(args.chain, "0 0 30"))),
-            (f"BVH chain, {args.bvh} joints", put("chain.bvh", bvh(args.bvh, "chain")), None),
-            (f"BVH leaves, {args.bvh} joints", put("leaves.bvh", bvh(args.bvh, "leaves")),
-             None),
+            (f"BVH chain, {args.bvh} joints",
+             put("chain.bvh", big_bvh(args.bvh, "chain", FRAMES)), None),
+            (f"BVH leaves, {args.bvh} joints",
+             put("leaves.bvh", big_bvh(args.bvh, "leaves", FRAMES)), None),
         ]
         table = ["| input | joints | step | CPU s | us per joint | per joint / sample's |",
                  "| --- | ---: | --- | ---: | ---: | ---: |"]
@@ -198,9 +165,10 @@ def main(argv=None) -> int:
             before = None
             for n in (args.chain // 4, args.chain // 2, args.chain):
                 if make is None:
-                    path, asf = put(f"c{n}.amc", chain_amc(n)), put(f"c{n}.asf", chain_asf(n))
+                    path = put(f"c{n}.amc", chain_amc(n, FRAMES))
+                    asf = put(f"c{n}.asf", chain_asf(n))
                 else:
-                    path, asf = put(f"l{n}.bvh", bvh(n, make)), None
+                    path, asf = put(f"l{n}.bvh", big_bvh(n, make, FRAMES)), None
                 t = cpu(lambda p=path, a=asf: load(p, asf=a), args.repeat)
                 ratio = "" if before is None else f"{t / before:.2f}"
                 scaling.append(f"| {label} | {n} | {t:.3f} | {ratio} |")
@@ -214,10 +182,7 @@ def main(argv=None) -> int:
         "In this process:", "", *table, "",
         "Whole command lines, each in a fresh Python:", "", *fresh, "",
         "Reading as the size doubles (2.0 = linear):", "", *scaling, ""])
-    print(text)
-    if args.results:
-        RESULTS.parent.mkdir(parents=True, exist_ok=True)
-        RESULTS.write_text(text)
+    publish(text, RESULTS, args.results)
     return 0
 
 

@@ -34,7 +34,7 @@ import time
 
 import numpy as np
 from _history import module_at
-from _paths import ROOT, SAMPLES, SHARED
+from _paths import ROOT, SAMPLES, SHARED, publish
 
 sys.path.insert(0, str(ROOT))
 
@@ -189,10 +189,7 @@ def main(argv=None) -> int:
                       (f"Measured by `bench/io.py` (compiled parser of commit {commit[:12]};"
                        f" numpy {np.__version__}; CPU seconds, best of {args.repeat})."), "",
                       *table, "", *whole, ""])
-    print(text)
-    if args.results:
-        RESULTS.parent.mkdir(parents=True, exist_ok=True)
-        RESULTS.write_text(text)
+    publish(text, RESULTS, args.results)
     return 0
 
 

@@ -73,3 +73,16 @@ def shared() -> Path:
     if not SUBJECT16.is_dir():
         pytest.skip(f"the shared data set is not beside the clone ({SHARED} is missing)")
     return SHARED
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A dask.distributed LocalCluster of 2 single-threaded worker processes on 127.0.0.1, for
+    one test module: (scheduler address, client)."""
+    distributed = pytest.importorskip(
+        "distributed", reason="dask.distributed is not installed (pip install "
+        "'mocapgeo[distributed]')")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as c, \
+            distributed.Client(c.scheduler_address, set_as_default=False) as client:
+        yield c.scheduler_address, client

@@ -81,14 +81,6 @@ def test_unreachable_scheduler_is_one_clear_error():
 
 # -- on a LocalCluster -------------------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def cluster():
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as c, \
-            distributed.Client(c.scheduler_address, set_as_default=False) as client:
-        yield c.scheduler_address, client
-
-
 def _subject16() -> list[str]:
     return sorted(str(p) for p in SUBJECT16.glob("*.amc"))[:SUBJECT16_TAKES]
 

@@ -28,14 +28,6 @@ KILL_TAKES = 20
 TIMEOUT = 300
 
 
-@pytest.fixture(scope="module")
-def cluster():
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as c, \
-            distributed.Client(c.scheduler_address, set_as_default=False) as client:
-        yield c.scheduler_address, client
-
-
 def _command(paths, *args) -> list[str]:
     return [*MOCAPGEO, "distance", *paths, *map(str, args)]
 

@@ -162,6 +162,7 @@ def _check_plot(path: str | None) -> None:
               "existing folder or a pattern holding {s}.  Default: A_B_s0.50.bvh beside A.")
 @motion_format_option
 @asf_option
+@joint_map_option
 @click.option("--skeleton", "skeleton_choice",
               help="Skeleton written: a (default), b, or an .asf/.bvh file with the same joints.")
 @click.option("--fps", type=FiniteFloat(min=0, min_open=True),
@@ -180,7 +181,6 @@ def _check_plot(path: str | None) -> None:
 @click.option("--report", "report_path", help="Write a JSON report ('-' = stdout).")
 @click.option("--plot", "plot_path", help="Write a PNG of stick-figure strips: A, blends, B.")
 @click.option("--html", "html_path", help="Write a page playing A, the blends and B in step.")
-@joint_map_option
 @force_option
 @verbosity_options
 def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_choice, fps,
@@ -294,6 +294,7 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
                    "<first input>_mean.bvh beside the first input.")
 @motion_format_option
 @asf_option
+@joint_map_option
 @click.option("--fps", type=FiniteFloat(min=0, min_open=True),
               help="Output frame rate (default: the first input's).")
 @click.option("-M", "--samples", type=click.IntRange(min=4),
@@ -304,7 +305,6 @@ def blend(a_path, b_path, s_values, space, linear, output, fmt, asf, skeleton_ch
               "clock the mean finds, root not foot-fitted (as blend --linear).")
 @click.option("--report", "report_path", help="Write a JSON report ('-' = stdout).")
 @click.option("--html", "html_path", help="Write a page playing the mean and the inputs in step.")
-@joint_map_option
 @force_option
 @verbosity_options
 def mean(inputs, weights, space, output, fmt, asf, fps, samples, no_foot_fit, linear,

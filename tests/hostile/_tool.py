@@ -97,3 +97,44 @@ def assert_refused_cleanly(folder, args, names, code: int = 1, **kw) -> str:
     line = assert_refused(r, names, code)
     assert state(folder) == before
     return line
+
+
+# -- big skeletons --------------------------------------------------------------------------
+
+def chain_asf(n: int, axis: str = "0 0 0") -> str:
+    """The sample skeleton's header with n bones in one chain (root -> b0 -> b1 -> ...), each
+    with this ``axis`` (CMU skeletons have one on every bone)."""
+    text = (SAMPLES / "16.asf").read_text()
+    head = text[:text.index(":bonedata")]
+    bones = "".join(f"  begin\n     id {i + 1}\n     name b{i}\n     direction 0 1 0\n"
+                    f"     length 1\n     axis {axis} XYZ\n    dof rx\n  end\n" for i in range(n))
+    chain = "  root b0\n" + "".join(f"  b{i} b{i + 1}\n" for i in range(n - 1))
+    return head + ":bonedata\n" + bones + ":hierarchy\n  begin\n" + chain + "  end\n"
+
+
+def chain_amc(n: int, frames: int) -> str:
+    """``frames`` frames of the :func:`chain_asf` root and its n bones."""
+    out = [":FULLY-SPECIFIED", ":DEGREES"]
+    for f in range(1, frames + 1):
+        out += [str(f), "root 0 0 0 0 0 0"] + [f"b{i} {(i * f) % 7}" for i in range(n)]
+    return "\n".join(out) + "\n"
+
+
+def big_bvh(n: int, shape: str, frames: int) -> str:
+    """A BVH of n joints: ``chain`` (each joint the child of the one before, an End Site at
+    the end) or ``leaves`` (n - 1 leaves without End Site under the root, zero offsets: each
+    needs a synthetic End Site from the skeleton's height)."""
+    rot = "CHANNELS 3 Zrotation Xrotation Yrotation"
+    out = ["HIERARCHY", "ROOT Hips", "{", "OFFSET 0 0 0",
+           "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"]
+    if shape == "chain":
+        for i in range(n - 1):
+            out += [f"JOINT j{i}", "{", "OFFSET 0 1 0", rot]
+        out += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * n
+    else:
+        for i in range(n - 1):
+            out += [f"JOINT j{i}", "{", "OFFSET 0 0 0", rot, "}"]
+        out += ["}"]
+    out += ["MOTION", f"Frames: {frames}", "Frame Time: 0.0083333"]
+    out += [" ".join(str((k * f) % 5) for k in range(3 * n + 3)) for f in range(frames)]
+    return "\n".join(out) + "\n"

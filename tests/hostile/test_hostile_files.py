@@ -9,7 +9,16 @@ import os
 import shutil
 
 import pytest
-from _tool import SAMPLES, assert_refused, assert_refused_cleanly, run, state
+from _tool import (
+    SAMPLES,
+    assert_refused,
+    assert_refused_cleanly,
+    big_bvh,
+    chain_amc,
+    chain_asf,
+    run,
+    state,
+)
 
 from mocapgeo.io import dumps, load
 
@@ -165,38 +174,10 @@ BVH_JOINTS = 20_000
 
 
 def _chain_take(folder, n: int = CHAIN_BONES, axis: str = "0 0 0") -> None:
-    """``chain.asf`` (the sample's header, n bones in one chain, each with this ``axis``) and
-    ``chain_01.amc`` (2 frames) in ``folder``."""
-    text = (SAMPLES / "16.asf").read_text()
-    head = text[:text.index(":bonedata")]
-    bones = "".join(f"  begin\n     id {i + 1}\n     name b{i}\n     direction 0 1 0\n"
-                    f"     length 1\n     axis {axis} XYZ\n    dof rx\n  end\n" for i in range(n))
-    chain = "  root b0\n" + "".join(f"  b{i} b{i + 1}\n" for i in range(n - 1))
-    (folder / "chain.asf").write_text(head + ":bonedata\n" + bones + ":hierarchy\n  begin\n"
-                                      + chain + "  end\n")
-    values = "".join(f"b{i} {i % 7}\n" for i in range(n))
-    (folder / "chain_01.amc").write_text(":FULLY-SPECIFIED\n:DEGREES\n"
-                                         + "".join(f"{k}\nroot 0 0 0 0 0 0\n{values}"
-                                                   for k in (1, 2)))
-
-
-def _big_bvh(n: int, shape: str) -> str:
-    """A BVH of n joints, 2 frames: ``chain`` (each joint the child of the one before, an End
-    Site at the end) or ``leaves`` (n - 1 leaves without End Site under the root, zero
-    offsets: each needs a synthetic End Site from the skeleton's height)."""
-    rot = "CHANNELS 3 Zrotation Xrotation Yrotation"
-    out = ["HIERARCHY", "ROOT Hips", "{", "OFFSET 0 0 0",
-           "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"]
-    if shape == "chain":
-        for i in range(n - 1):
-            out += [f"JOINT j{i}", "{", "OFFSET 0 1 0", rot]
-        out += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * n
-    else:
-        for i in range(n - 1):
-            out += [f"JOINT j{i}", "{", "OFFSET 0 0 0", rot, "}"]
-        out += ["}"]
-    row = " ".join(str(k % 5) for k in range(3 * n + 3))
-    return "\n".join(out + ["MOTION", "Frames: 2", "Frame Time: 0.0083333", row, row]) + "\n"
+    """``chain.asf`` (n bones in one chain, each with this ``axis``) and ``chain_01.amc``
+    (2 frames) in ``folder``."""
+    (folder / "chain.asf").write_text(chain_asf(n, axis))
+    (folder / "chain_01.amc").write_text(chain_amc(n, 2))
 
 
 def test_a_10000_bone_chain_is_read_within_the_bounds(tmp_path):
@@ -222,7 +203,7 @@ def test_a_10000_bone_chain_converts_to_bvh_within_the_bounds(tmp_path, axis):
 
 @pytest.mark.parametrize("shape", ["chain", "leaves"])
 def test_a_20000_joint_bvh_is_read_and_converted_within_the_bounds(tmp_path, shape):
-    (tmp_path / "big.bvh").write_text(_big_bvh(BVH_JOINTS, shape))
+    (tmp_path / "big.bvh").write_text(big_bvh(BVH_JOINTS, shape, 2))
     r = run("info", "--json", "big.bvh", cwd=tmp_path)
     assert r.returncode == 0, r.stderr.decode()[-2000:]
     assert json.loads(r.stdout)[0]["n_joints"] == BVH_JOINTS

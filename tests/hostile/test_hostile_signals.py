@@ -75,6 +75,18 @@ def reference(library):
     return r.stdout
 
 
+def _kill_the_parent_and_see_its_workers_end(p) -> None:
+    """SIGKILL the run's main process; within GRACE_SECONDS no other process of its group may
+    be left (the driver does not reap the parent yet: a zombie parent must count as gone), and
+    its pipes are closed (no hang)."""
+    os.kill(p.pid, signal.SIGKILL)
+    deadline = time.monotonic() + GRACE_SECONDS
+    while [q for q in _group(p.pid) if q != p.pid] and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert [q for q in _group(p.pid) if q != p.pid] == []
+    p.communicate(timeout=WALL_SECONDS)
+
+
 @pytest.mark.parametrize("jobs", [2, 1])
 @pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_a_signal_ends_the_run_and_all_its_processes_and_the_cache_resumes(
@@ -107,13 +119,7 @@ def test_sigkill_of_the_parent_leaves_no_worker(library, tmp_path):
     p = _start(library, cache, 2)
     try:
         _wait_for_blocks(p, cache)
-        os.kill(p.pid, signal.SIGKILL)
-        # the driver does not reap the parent yet: a zombie parent must count as gone
-        deadline = time.monotonic() + GRACE_SECONDS
-        while [q for q in _group(p.pid) if q != p.pid] and time.monotonic() < deadline:
-            time.sleep(0.2)
-        assert [q for q in _group(p.pid) if q != p.pid] == []
-        p.communicate(timeout=WALL_SECONDS)             # the pipes are closed: no hang
+        _kill_the_parent_and_see_its_workers_end(p)
     finally:
         if p.poll() is None:
             os.killpg(p.pid, signal.SIGKILL)
@@ -201,11 +207,6 @@ def test_sigkill_of_a_loopify_parent_leaves_no_worker(loop_batch):
     p = _start_loopify(takes, out)
     try:
         _wait_for_a_loop(p, out)
-        os.kill(p.pid, signal.SIGKILL)
-        deadline = time.monotonic() + GRACE_SECONDS
-        while [q for q in _group(p.pid) if q != p.pid] and time.monotonic() < deadline:
-            time.sleep(0.2)
-        assert [q for q in _group(p.pid) if q != p.pid] == []
-        p.communicate(timeout=WALL_SECONDS)             # the pipes are closed: no hang
+        _kill_the_parent_and_see_its_workers_end(p)
     finally:
         _end_group(p)
