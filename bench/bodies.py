@@ -211,19 +211,15 @@ def loop_rows(motion, name, rng) -> list[str]:
 
 def root_seam(motion, result) -> float:
     """The root's world acceleration (in place) where the loop wraps, over the larger of its
-    median inside the loop and the capture's own at the window's last frame."""
+    median inside the loop and the capture's own at the window's last frame
+    (:func:`mocapgeo.loop.seam.capture_accel_ratio`)."""
     from mocapgeo.body.kinematics import world_positions
     from mocapgeo.body.rotations import continuous_euler
     from mocapgeo.loop.loopify import in_place_motions
+    from mocapgeo.loop.seam import capture_accel_ratio
 
     before, after = in_place_motions(continuous_euler(motion), result)
-    w = world_positions(after)[:-1, 0]
-    played = np.concatenate([w[-2:], w, w[:1]])
-    acc = np.linalg.norm(played[2:] - 2 * played[1:-1] + played[:-2], axis=-1)
-    c = world_positions(before)[-3:, 0]
-    captured = np.linalg.norm(c[2] - 2 * c[1] + c[0])
-    seam, scale = max(acc[0], acc[1]), max(np.median(acc[2:-1]), captured)
-    return float(seam / scale) if scale > 0 else 1.0    # a root that does not move: as smooth
+    return capture_accel_ratio(world_positions(after)[:-1, 0], world_positions(before)[:, 0])
 
 
 def rotations() -> list[str]:

@@ -393,13 +393,9 @@ def check_root_seam(motion: Motion, res) -> None:
     from mocapgeo.body.rotations import continuous_euler
 
     before, after = in_place_motions(continuous_euler(motion), res)
-    w = world_positions(after)[:-1, 0]
-    played = np.concatenate([w[-2:], w, w[:1]])
-    acc = np.linalg.norm(played[2:] - 2 * played[1:-1] + played[:-2], axis=-1)
-    seam_acc, inside = max(acc[0], acc[1]), np.median(acc[2:-1])
-    c = world_positions(before)[-3:, 0]
-    captured = np.linalg.norm(c[2] - 2 * c[1] + c[0])
-    assert seam_acc <= ROOT_SEAM * max(inside, captured), (seam_acc, inside, captured)
+    ratio = seam.capture_accel_ratio(world_positions(after)[:-1, 0],
+                                     world_positions(before)[:, 0])
+    assert ratio <= ROOT_SEAM, ratio
 
 
 SUBJECT16_TAKES = ["16_15", "16_16", "16_21", "16_35", "16_36", "16_45", "16_55"]

@@ -89,9 +89,33 @@ def world_seam(points: np.ndarray, end: np.ndarray) -> WorldSeam:
     gap = np.linalg.norm(e - w[0], axis=-1)
     step = np.linalg.norm(w[0] - w[-1], axis=-1)
     med = np.median(np.linalg.norm(np.diff(w, axis=0), axis=-1), axis=0)
-    played = np.concatenate([w[-2:], w, w[:1]])          # ..., M-2, M-1 | 0..M-1 | 0
-    acc = np.mean(np.linalg.norm(played[2:] - 2 * played[1:-1] + played[:-2], axis=-1), axis=1)
-    # acc[k] is at frame k - 1 of the clip (k = 0: frame M-1 before the wrap, k = 1: frame 0)
+    acc = np.mean(played_accel(w), axis=1)
     seam_acc = float(max(acc[0], acc[1]))
     inner = acc[2:-1] if len(acc) > 4 else acc
     return WorldSeam(gap, step, med, seam_acc, float(np.median(inner)))
+
+
+def played_accel(points: np.ndarray) -> np.ndarray:
+    """|W_(k+1) - 2 W_k + W_(k-1)| (M + 1, P) of the loop's points (M, P, 3) played over and
+    over: row k is at frame k - 1 of the clip (row 0: frame M-1 before the wrap, row 1: frame 0,
+    row M: frame M-1 again)."""
+    w = np.asarray(points, dtype=np.float64)
+    played = np.concatenate([w[-2:], w, w[:1]])          # ..., M-2, M-1 | 0..M-1 | 0
+    return np.linalg.norm(played[2:] - 2 * played[1:-1] + played[:-2], axis=-1)
+
+
+def capture_accel_ratio(loop: np.ndarray, window: np.ndarray) -> float:
+    """One point's acceleration where the loop wraps, over the larger of its median inside the
+    loop and the capture's own at the window's last frame: 1 = no rougher at the seam than
+    inside the loop or than the capture is there (1 also for a point that does not move).
+
+    loop: (M, 3) the point in the loop; window: (M + 1, 3) in the captured window, its last
+    row the captured frame M (so frame M-1's acceleration is the capture's own).
+    """
+    acc = played_accel(np.asarray(loop, dtype=np.float64)[:, None])[:, 0]
+    c = np.asarray(window, dtype=np.float64)[-3:]
+    seam = max(acc[0], acc[1])
+    scale = max(float(np.median(acc[2:-1])), float(np.linalg.norm(c[2] - 2 * c[1] + c[0])))
+    if scale > 0:
+        return float(seam / scale)
+    return 1.0 if seam == 0 else float("inf")
