@@ -28,6 +28,8 @@ README = ROOT / "README.md"
 #: the shared real data set (its ``data/`` folder is what the pages call ``../shared/data``)
 SHARED = Path(os.environ.get("MOCAPGEO_SHARED", ROOT.parent / "shared"))
 FENCE = re.compile(r"^```(\w*)\s*$")
+#: the fences whose blocks are run
+RUN = ("console", "python")
 #: seconds a command may take (the first run compiles kernels)
 TIMEOUT_S = 900
 
@@ -79,10 +81,6 @@ def pages() -> list[Path]:
     """The README and the docs pages that hold a block to run."""
     out = [README, *sorted((ROOT / "docs").rglob("*.md"))]
     return [p for p in out if any(lang in RUN for lang, _, _ in blocks(p.read_text()))]
-
-
-#: the fences whose blocks are run
-RUN = ("console", "python")
 
 
 def needs_shared(text: str) -> bool:
