@@ -12,7 +12,9 @@ three measures:
   forkserver outliving that process);
 - :func:`stop_pool` cancels the queued tasks and terminates the workers, instead of waiting
   for the tasks in flight, when the parent is interrupted (the SIGTERM unwinds a worker's task,
-  so an output it was writing leaves no temporary file, and ends the worker);
+  so an output it was writing leaves no temporary file, and ends the worker; a SIGTERM that
+  lands while numba compiles, inside a callback from C where an exception would be dropped,
+  is sent again a moment later);
 - finished work is kept by the parent as it comes (the distance pairs in their cache), so a
   rerun resumes.
 """
@@ -75,11 +77,30 @@ class _Stopped(BaseException):
     """Raised in a worker's task by SIGTERM, to unwind it."""
 
 
+#: seconds before SIGTERM is sent again to a worker that got it inside the JIT compiler
+RESEND_SECONDS = 0.05
+#: packages whose Python code may run as a callback from C (numba's compiler writing its
+#: cache through llvmlite): an exception raised there is printed and dropped, not propagated
+_CALLBACK_PACKAGES = (f"{os.sep}llvmlite{os.sep}", f"{os.sep}numba{os.sep}")
+
+
+def _in_compiler(frame) -> bool:
+    while frame is not None:
+        if any(part in frame.f_code.co_filename for part in _CALLBACK_PACKAGES):
+            return True
+        frame = frame.f_back
+    return False
+
+
 def _on_sigterm(signum, frame) -> None:
     _STATE["stopping"] = True
-    if _STATE["task"]:
-        raise _Stopped()
-    os._exit(EXIT_TERMINATED)
+    if not _STATE["task"]:
+        os._exit(EXIT_TERMINATED)
+    if _in_compiler(frame):
+        # unwinding from here would be lost; ask again once the compiler is done
+        threading.Timer(RESEND_SECONDS, os.kill, (os.getpid(), signal.SIGTERM)).start()
+        return
+    raise _Stopped()
 
 
 def _run_task(fn, *args, **kwargs):
