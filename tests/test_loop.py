@@ -19,7 +19,14 @@ from mocapgeo.errors import MocapError
 from mocapgeo.io import load
 from mocapgeo.loop import rootmotion, seam
 from mocapgeo.loop.loopify import LoopOptions, in_place_motions, loopify, seam_ramp
-from mocapgeo.loop.window import Window, cycle_period, find_window, lag_differences, pose_features
+from mocapgeo.loop.window import (
+    Window,
+    WindowOptions,
+    cycle_period,
+    find_window,
+    lag_differences,
+    pose_features,
+)
 from mocapgeo.manifold.closed import residual
 
 # acceptance numbers of loopify
@@ -28,6 +35,10 @@ JERK_RATIO = 1.25        # seam velocity change / median inside
 RMS_CHANGE = 2.0         # degrees
 MAX_CHANGE = 10.0        # degrees
 ROOT_SEAM = 1.4          # the root's world acceleration at the seam / the capture's there
+POSE_CHANGE = 0.03       # skeleton heights, any joint, the loop against its window (in place)
+#: takes none of whose windows closes within the window search's world-gap limit (the nearest
+#: is this far apart, in heights): their pose change is only held to about half of that
+NO_CLOSE_WINDOW = {"16_55": 0.085}
 
 # -- a synthetic walker ---------------------------------------------------------------------
 
@@ -271,7 +282,20 @@ def check_loop(original: Motion, result):
     assert r.change["max_deg"] <= MAX_CHANGE
     if r.root["written_with_drift"]:
         _check_root_travel(original, result)
+    # the closure moves the body by about half the window's world gap, never much more
+    assert r.change["pose_max_heights"] <= max(POSE_CHANGE, 0.75 * r.before["world_gap_max_heights"])
     return played
+
+
+def check_pose_kept(result, name: str) -> None:
+    """A take with a window that closes within the search's world-gap limit gets such a
+    window, and its loop keeps the pose within POSE_CHANGE of the window."""
+    r = result.report
+    if name in NO_CLOSE_WINDOW:
+        assert r.before["world_gap_max_heights"] <= 1.25 * NO_CLOSE_WINDOW[name]
+        return
+    assert r.before["world_gap_max_heights"] <= WindowOptions().max_world_gap + 1e-9
+    assert r.change["pose_max_heights"] <= POSE_CHANGE
 
 
 def _check_root_travel(original: Motion, result):
@@ -381,6 +405,7 @@ def test_samples_loop_within_the_issue_numbers(name):
     res = loopify(m)
     check_loop(m, res)
     check_root_seam(m, res)
+    check_pose_kept(res, name)
     assert res.report.root["distance"] > 0
     assert res.report.before["jerk_ratio"] > res.report.after["jerk_ratio"]
 
@@ -410,6 +435,7 @@ def test_subject16_walks_and_runs(name):
     res = loopify(m)
     check_loop(m, res)
     check_root_seam(m, res)
+    check_pose_kept(res, name)
     disp = res.report.root["displacement"]
     assert np.hypot(*disp) > 10.0  # a walk or run moves on by a stride per cycle
 
@@ -421,3 +447,4 @@ def test_other_subjects_and_tools(rel):
     res = loopify(m)
     check_loop(m, res)
     check_root_seam(m, res)
+    check_pose_kept(res, rel)

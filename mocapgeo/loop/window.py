@@ -59,6 +59,11 @@ class WindowOptions:
     decide instead;
     rms_angle_gap: largest RMS over the joint angles of their gaps (radians) for that choice
     (the closure's RMS change is about a third of it);
+    max_world_gap: largest distance (skeleton heights) between a joint's place in the seam's
+    two frames, root travel and heading removed: the closure moves a joint by about half of
+    it, so windows above it are taken only when no window of the take is below it;
+    world_gap_slack: a take without such a window takes those within this fraction of its
+    smallest world gap;
     max_grid: the full pairwise cost matrix is computed on at most this many frames (then
     refined).
     """
@@ -77,6 +82,8 @@ class WindowOptions:
     accel_weight: float = 0.3
     max_angle_gap: float = float(np.deg2rad(16.0))
     rms_angle_gap: float = float(np.deg2rad(5.0))
+    max_world_gap: float = 0.05
+    world_gap_slack: float = 0.25
     max_grid: int = 1200
 
 
@@ -148,24 +155,33 @@ class Features:
     angles: (F, k) joint angles (radians, unwrapped, root excluded): the gaps the closure
     will absorb;
     accel: (F,) |frame-to-frame change of the joint-angle velocity| (radians per frame, over
-    three frames): a seam at a sudden change (a foot strike) would be smoothed away.
+    three frames): a seam at a sudden change (a foot strike) would be smoothed away;
+    places: (F, P, 3) the joints' and end sites' root-relative, heading-free world positions
+    (skeleton heights), whose seam gaps the closure will absorb.
     """
 
     x: np.ndarray
     speed: np.ndarray
     angles: np.ndarray
     accel: np.ndarray
+    places: np.ndarray
 
 
 def pose_features(motion: Motion, height: float | None = None, *,
                   options: WindowOptions = WindowOptions()) -> Features:
     """:class:`Features` of every frame of ``motion``; height: its skeleton height, if known."""
     rots, pos = world_transforms(motion)
+    joints = motion.skeleton.joints
+    ends = [pos[:, i] + rots[i].apply(np.array(j.end_site)) for i, j in enumerate(joints)
+            if j.end_site is not None]
+    points = np.concatenate([pos, np.stack(ends, axis=1)], axis=1) if ends else pos
     root = pos[:, 0].copy()
-    rel = pos - np.stack([root[:, 0], np.zeros(len(root)), root[:, 2]], axis=1)[:, None, :]
-    rel = _yaw_rotate(rel, -facing(rots[0]))
+    ground = np.stack([root[:, 0], np.zeros(len(root)), root[:, 2]], axis=1)[:, None, :]
     height = height or skeleton_height(motion.skeleton) or 1.0
-    x = rel.reshape(len(rel), -1) / height
+    placed = _yaw_rotate(points - ground, -facing(rots[0]))  # (F, P, 3), joints first
+    places = placed / height
+    rel = placed[:, :len(joints)]
+    x = places[:, :len(joints)].reshape(len(rel), -1)
 
     # joints near gimbal lock by their rotation vectors, as loopify curves them
     ang = RotationChart(motion, motion.skeleton.rotation_columns()).encode(motion.angles())
@@ -188,7 +204,7 @@ def pose_features(motion: Motion, height: float | None = None, *,
         jerk = np.linalg.norm(ang[2:, joint] - 2 * ang[1:-1, joint] + ang[:-2, joint], axis=1)
         accel[1:-1] = np.convolve(np.pad(jerk, 1, mode="edge"), np.ones(3) / 3, mode="valid")
         accel[0], accel[-1] = accel[1], accel[-2]
-    return Features(x, speed, ang[:, joint], accel)
+    return Features(x, speed, ang[:, joint], accel, places)
 
 
 def _unit_spread(x: np.ndarray) -> np.ndarray:
@@ -300,7 +316,7 @@ def find_window(motion: Motion, *, cycles: int | None = None,
     grid = np.arange(0, f, stride)
     accel = np.round(feats.accel, ACCEL_DECIMALS)
     feats = Features(x, feats.speed / (np.median(feats.speed) or 1.0), feats.angles,
-                     accel / (np.median(accel) or 1.0))
+                     accel / (np.median(accel) or 1.0), feats.places)
     best = _best_pair(feats, grid, steady, period, cycles, min_lag, o)
     if best is None:
         raise MocapError("no loop window fits (take too short for a whole cycle)",
@@ -317,9 +333,22 @@ def find_window(motion: Motion, *, cycles: int | None = None,
     return Window(int(i), int(j), period, k, cost)
 
 
+def world_gaps(places: np.ndarray, idx: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """(G, G) largest joint distance between frames idx[a] and idx[b] of places (F, P, 3),
+    where ok (G, G) holds, else inf: one row of pairs at a time, in bounded memory."""
+    g = places[idx]
+    out = np.full(ok.shape, np.inf)
+    for a in np.nonzero(ok.any(axis=1))[0]:
+        cols = np.nonzero(ok[a])[0]
+        out[a, cols] = np.sqrt(np.max(np.sum((g[cols] - g[a]) ** 2, axis=-1), axis=-1))
+    return out
+
+
 def _best_pair(feats: Features, idx, steady, period, cycles, min_lag, options: WindowOptions):
     """(i, j) among the frames idx: the calmest seam among the near-best seam scores, or None.
 
+    Only windows whose joints' world gaps are at most ``max_world_gap`` are considered (or, if
+    the take has none, those within ``world_gap_slack`` of its smallest world gap).
     score = seam cost + steadiness; windows within ``score_slack`` of the best score compete
     on the body's speed and angular acceleration at the seam, each over its median (a cut
     where the body moves least and most evenly hides it best), among those whose joint-angle
@@ -331,6 +360,9 @@ def _best_pair(feats: Features, idx, steady, period, cycles, min_lag, options: W
     ok = _allowed(lags, period, cycles, min_lag, options.lag_tolerance)
     if not np.any(ok):
         return None
+    world = np.round(world_gaps(feats.places, idx, ok), TIE_DECIMALS)
+    limit = max(options.max_world_gap, (1.0 + options.world_gap_slack) * world.min())
+    ok &= world <= limit
     score = np.where(ok, cost + 0.5 * (steady[idx][:, None] + steady[idx][None, :]), np.inf)
     if not np.isfinite(score).any():
         score = np.where(ok, cost, np.inf)
