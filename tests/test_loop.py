@@ -327,9 +327,9 @@ def test_loopify_synthetic_walk_is_closed_smooth_and_travels():
     assert np.array_equal(m.frames, frames0)
     check_loop(m, res)
     r = res.report
-    # travel: 10 units/s over a 1 s cycle, along +z
+    # travel: 10 units/s over the window's whole 1 s cycles, along +z
     dx, dz = r.root["displacement"]
-    assert abs(dz - 10.0) < 0.3 and abs(dx) < 0.3
+    assert abs(dz - 10.0 * res.window.cycles) < 0.3 and abs(dx) < 0.3
     out = res.motion
     lay = rootmotion.root_layout(out.skeleton)
     z = out.frames[:, lay.position[2]]

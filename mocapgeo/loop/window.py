@@ -55,6 +55,8 @@ class WindowOptions:
     of the seam;
     accel_weight: weight of the angular acceleration against the speed when choosing the
     seam;
+    world_accel_weight: weight of the joints' world acceleration at the seam's two frames
+    (the capture's own jolt there stays in the loop) against the speed;
     max_angle_gap: largest joint-angle gap (radians) a near-best window may have before gaps
     decide instead;
     rms_angle_gap: largest RMS over the joint angles of their gaps (radians) for that choice
@@ -80,6 +82,7 @@ class WindowOptions:
     steady_weight: float = 1.0
     score_slack: float = 1.0
     accel_weight: float = 0.3
+    world_accel_weight: float = 3.0
     max_angle_gap: float = float(np.deg2rad(16.0))
     rms_angle_gap: float = float(np.deg2rad(5.0))
     max_world_gap: float = 0.05
@@ -157,7 +160,9 @@ class Features:
     accel: (F,) |frame-to-frame change of the joint-angle velocity| (radians per frame, over
     three frames): a seam at a sudden change (a foot strike) would be smoothed away;
     places: (F, P, 3) the joints' and end sites' root-relative, heading-free world positions
-    (skeleton heights), whose seam gaps the closure will absorb.
+    (skeleton heights), whose seam gaps the closure will absorb;
+    world_accel: (F,) mean over those points of |W_(k+1) - 2 W_k + W_(k-1)| (skeleton heights
+    per frame squared): the capture's own jolt at a frame stays in the loop if the seam is there.
     """
 
     x: np.ndarray
@@ -165,6 +170,7 @@ class Features:
     angles: np.ndarray
     accel: np.ndarray
     places: np.ndarray
+    world_accel: np.ndarray
 
 
 def pose_features(motion: Motion, height: float | None = None, *,
@@ -204,7 +210,12 @@ def pose_features(motion: Motion, height: float | None = None, *,
         jerk = np.linalg.norm(ang[2:, joint] - 2 * ang[1:-1, joint] + ang[:-2, joint], axis=1)
         accel[1:-1] = np.convolve(np.pad(jerk, 1, mode="edge"), np.ones(3) / 3, mode="valid")
         accel[0], accel[-1] = accel[1], accel[-2]
-    return Features(x, speed, ang[:, joint], accel, places)
+    world_accel = np.zeros(len(x))
+    if len(x) > 2:
+        second = places[2:] - 2 * places[1:-1] + places[:-2]
+        world_accel[1:-1] = np.mean(np.linalg.norm(second, axis=-1), axis=1)
+        world_accel[0], world_accel[-1] = world_accel[1], world_accel[-2]
+    return Features(x, speed, ang[:, joint], accel, places, world_accel)
 
 
 def _unit_spread(x: np.ndarray) -> np.ndarray:
@@ -315,8 +326,10 @@ def find_window(motion: Motion, *, cycles: int | None = None,
     stride = int(np.ceil(f / o.max_grid))
     grid = np.arange(0, f, stride)
     accel = np.round(feats.accel, ACCEL_DECIMALS)
+    world_accel = np.round(feats.world_accel, ACCEL_DECIMALS)
     feats = Features(x, feats.speed / (np.median(feats.speed) or 1.0), feats.angles,
-                     accel / (np.median(accel) or 1.0), feats.places)
+                     accel / (np.median(accel) or 1.0), feats.places,
+                     world_accel / (np.median(world_accel) or 1.0))
     best = _best_pair(feats, grid, steady, period, cycles, min_lag, o)
     if best is None:
         raise MocapError("no loop window fits (take too short for a whole cycle)",
@@ -350,7 +363,8 @@ def _best_pair(feats: Features, idx, steady, period, cycles, min_lag, options: W
     Only windows whose joints' world gaps are at most ``max_world_gap`` are considered (or, if
     the take has none, those within ``world_gap_slack`` of its smallest world gap).
     score = seam cost + steadiness; windows within ``score_slack`` of the best score compete
-    on the body's speed and angular acceleration at the seam, each over its median (a cut
+    on the body's speed and its angular and world accelerations at the seam, each over its
+    median (a cut
     where the body moves least and most evenly hides it best), among those whose joint-angle
     gaps are at most ``max_angle_gap`` and ``rms_angle_gap`` in RMS (else the smallest gaps
     win): the closure spreads each gap over the window, half of it at worst at either end.
@@ -375,7 +389,9 @@ def _best_pair(feats: Features, idx, steady, period, cycles, min_lag, options: W
     gap = np.maximum(diff.max(axis=1) / options.max_angle_gap,
                      np.sqrt(np.mean(diff ** 2, axis=1)) / options.rms_angle_gap)
     seam_speed = 0.5 * (feats.speed[i] + feats.speed[j]
-                        + options.accel_weight * (feats.accel[i] + feats.accel[j]))
+                        + options.accel_weight * (feats.accel[i] + feats.accel[j])
+                        + options.world_accel_weight * (feats.world_accel[i]
+                                                        + feats.world_accel[j - 1]))
     ok = gap <= 1.0
     seam_speed, gap = np.round(seam_speed, TIE_DECIMALS), np.round(gap, TIE_DECIMALS)
     pick = int(np.argmin(np.where(ok, seam_speed, np.inf))) if ok.any() else int(np.argmin(gap))
