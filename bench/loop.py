@@ -8,8 +8,10 @@ played loop runs from frame j-1 into frame i along captured motion (the usual ga
 loop fix).  Takes whose window leaves no 1/3 s before frame i use the 1/3 s after frame j,
 faded into the first frames instead.
 
-Measures, on the played loop (joint-angle channels, radians; the root's rotation is left out,
-as it carries the turn of turning loops, which loopify handles apart):
+Measures, on the played loop (joint rotations in loopify's chart, radians: Euler angles, and
+rotation vectors for the joints near gimbal lock, whose Euler angles jump while they barely
+turn; the baseline fades in the same chart; the root's rotation is left out, as it carries the
+turn of turning loops, which loopify handles apart):
 - seam jerk: velocity change where the loop wraps / median inside (1 = as smooth as inside);
 - added jerk: the largest difference, anywhere in the loop, between the loop's frame-to-frame
   velocity change and the capture's own at the same frame, over the median (a crossfade moves
@@ -36,6 +38,7 @@ from _paths import ROOT, SAMPLES, SHARED
 
 sys.path.insert(0, str(ROOT))
 
+from mocapgeo.body.rotations import continuous_euler
 from mocapgeo.io import load
 from mocapgeo.loop.loopify import loopify
 from mocapgeo.loop.seam import angle_seam
@@ -86,13 +89,15 @@ def compare(path: Path) -> tuple[dict, dict] | None:
     m = load(str(path))
     res = loopify(m)
     i, j = res.window.start, res.window.end
-    joints = np.isin(res.columns, m.skeleton.columns("joint_rotation"))
-    take = m.angles(res.columns[joints])
+    lay = res.layout
+    k = len(lay.rot)
+    joints = np.isin(lay.rot, m.skeleton.columns("joint_rotation"))
+    take = lay.chart.encode(continuous_euler(m).angles(lay.rot))[:, joints]
     base = crossfade(take, i, j, max(2, round(FADE_S * m.fps)))
     if base is None or i < 1:
         return None
     # loopify's curve unwraps the window on its own: shift it onto the take's unwrapping
-    ours = res.after[:-1, joints] + (take[i] - res.before[0, joints])
+    ours = res.curve_after[:-1, :k][:, joints] + (take[i] - res.curve_before[0, :k][joints])
     return measures(ours, take, i, j, m.frame_time), measures(base, take, i, j, m.frame_time)
 
 
