@@ -20,7 +20,7 @@ The API and the sub-packages are imported on first use, so that ``import mocapge
 ``mocapgeo --help`` stay instant.
 """
 
-__version__ = "0.4.0"
+__version__ = "0.5.0"
 
 from mocapgeo.errors import MocapError
 
