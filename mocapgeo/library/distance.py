@@ -223,16 +223,29 @@ def nearest(probe, inputs, k: int, opts: DistanceOptions | None = None, jobs: in
         raise MocapError(f"-k must be at least 1, not {k}")
     opts = opts or DistanceOptions()
 
-    if isinstance(probe, Motion):
-        p = motion_set([probe], opts.curve)
-    else:
-        p = load_set([str(probe)], opts.curve, asf=asf)
-    db = gather(inputs, opts.curve, asf=asf, on_error=on_error)
+    def probe_set(curve: CurveOptions) -> CurveSet:
+        if isinstance(probe, Motion):
+            return motion_set([probe], curve)
+        return load_set([str(probe)], curve, asf=asf)
+
+    reported: set[str] = set()
+
+    def report_once(e: MocapError) -> None:   # a file failing both ways is told once
+        if str(e) not in reported:
+            reported.add(str(e))
+            on_error(e)
+
+    report = None if on_error is None else report_once
+    inputs = inputs if isinstance(inputs, CurveSet) else list(inputs)
+    p = probe_set(opts.curve)
+    db = gather(inputs, opts.curve, asf=asf, on_error=report)
     if p.options != db.options or p.layouts[0] not in db.layouts:
+        # another rig: everything is compared on its body
         curve = rig_free(opts.curve)
         opts = replace(opts, curve=curve)
-        p = load_set([probe], curve, asf=asf)
-        db = gather(db.paths, curve, asf=asf, on_error=on_error)
+        p = probe_set(curve)
+        db = gather(db.paths if isinstance(inputs, CurveSet) else inputs, curve, asf=asf,
+                    on_error=report)
     if preparation is None:
         preparation = Preparation(opts.metric, p.options.route_weight)
     prepared_set(p, opts.metric, None, preparation)
