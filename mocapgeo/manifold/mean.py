@@ -38,6 +38,9 @@ COST_RTOL = 1e-10
 MAX_HALVINGS = 10
 #: default rounds of (align, mean) on motion space
 DEFAULT_ROUNDS = 5
+#: default stop of the rounds: one that lowers the cost by less than this fraction (the
+#: alignment itself finds distances to about 1e-3, so finer gains are its noise)
+DEFAULT_ROUND_RTOL = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,14 +168,16 @@ def karcher_mean(qs: np.ndarray, weights=None, closed: bool = False,
 
 def aligned_mean(qs: np.ndarray, weights=None, closed: bool = False,
                  align: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
-                 rounds: int = DEFAULT_ROUNDS, **options) -> KarcherMean:
+                 rounds: int = DEFAULT_ROUNDS, round_rtol: float = DEFAULT_ROUND_RTOL,
+                 **options) -> KarcherMean:
     """Karcher mean on motion space: alternate alignment to the mean and :func:`karcher_mean`.
 
     qs: (N, M, n) unit SRVs; align(mu, q) -> q reparametrized (and, for closed curves,
     start-shifted) to best match mu, unit (and closed); default: the reparam module's
     alignment.  The mean's own parametrization is that of the start (the weighted extrinsic
-    mean).  Stops after ``rounds`` rounds or when a round does not lower the cost; the
-    returned costs hold the cost after each round.  options go to :func:`karcher_mean`.
+    mean).  Stops after ``rounds`` rounds or when a round lowers the cost by less than the
+    fraction ``round_rtol`` (converged); the returned costs hold the cost after each round.
+    options go to :func:`karcher_mean`.
     """
     qs = np.asarray(qs, dtype=np.float64)
     if align is None:
@@ -187,7 +192,7 @@ def aligned_mean(qs: np.ndarray, weights=None, closed: bool = False,
         aligned = np.stack([q if wi == 0 else align(best.mean, q) for q, wi in zip(qs, w)])
         result = karcher_mean(aligned, w, closed, init=best.mean, **options)
         done += 1
-        if result.cost >= best.cost * (1.0 - COST_RTOL):
+        if result.cost >= best.cost * (1.0 - round_rtol):
             converged = True
             if result.cost < best.cost:
                 best = result
