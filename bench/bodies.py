@@ -15,6 +15,9 @@ Measures, on the shared data:
    (3 coarse labels at 3 clusters, average linkage; leave-one-out 1-NN on the fine labels)
    of 'bones' against the default 'rotvec' (pairs from bench/subject16.py's cache);
 3. the other subjects' walks and runs (cmu/other-subjects): ARI and 1-NN, rotvec vs bones;
+   subject-16 takes retargeted onto three other rigs (Mixamo, pymo, MotionBuilder) and kept at
+   every 4th frame (30 fps), each queried against the 58 AMC takes: is its nearest take the
+   one it came from, and of its class;
 4. rotations: loopify on every loopable shared BVH and on re-expressed copies (random frames
    written as the other Euler triple, channels +-360): the loops' world gap (body heights), the
    pose change of the loop against the input window (body heights, in place), and the world
@@ -151,6 +154,56 @@ def cross_rig(jobs) -> list[str]:
     return lines
 
 
+#: rigs the retarget queries play subject-16 takes on
+RETARGET_RIGS = {"Mixamo": "mixamo/Joe_Walk-In-Circle.bvh",
+                 "pymo": "pymo/AV_8Walk_Meredith_HVHA_Rep1.bvh",
+                 "MotionBuilder": "cmu-imusim-motionbuilder/16_15.bvh"}
+#: subject-16 takes retargeted (walks, runs, turns, stops)
+RETARGET_TAKES = ("16_01", "16_08", "16_11", "16_15", "16_16", "16_21", "16_31", "16_35",
+                  "16_36", "16_45", "16_46", "16_55", "16_57", "16_58")
+#: every this many frames are kept (120 fps -> 30 fps)
+RETARGET_STEP = 4
+
+
+def retarget_queries(jobs) -> list[str]:
+    from mocapgeo.body.retarget import retarget
+    from mocapgeo.body.retime import decimate
+    from mocapgeo.io import load, read_text
+    from mocapgeo.io.labels import read_labels
+    from mocapgeo.library import dataset, motion_curves
+    from mocapgeo.library import distance as dist
+
+    coarse = read_labels(read_text(str(LABELS / "subject16.tsv")))
+    opts = dist.options("shape", features="bones")
+    db = sorted(str(p) for p in SUBJECT16.glob("*.amc"))
+    names = [Path(p).stem for p in db]
+    takes = {Path(p).stem: load(p) for p in db}
+    db_curves = [motion_curves.motion_curve(takes[nm], opts.curve) for nm in names]
+    lines = [("| rig (30 fps) | own take nearest | nearest of its class | d(own take) | "
+              "d(nearest other) |"), "|---|---|---|---|---|"]
+    n = len(db)
+    for rig, rel in RETARGET_RIGS.items():
+        skeleton = load(str(SHARED / "bvh" / rel)).skeleton
+        probes = [decimate(retarget(takes[t], skeleton), RETARGET_STEP) for t in RETARGET_TAKES]
+        curves = np.stack(db_curves + [motion_curves.motion_curve(m, opts.curve) for m in probes])
+        keys = tuple(f"{i}" for i in range(len(curves)))
+        cs = dataset.CurveSet(keys, keys, ("",) * len(curves), keys, curves, opts.curve)
+        pairs = [(n + k, i) for k in range(len(probes)) for i in range(n)]
+        d = np.asarray(dist.compute_pairs(cs, pairs, opts, jobs=jobs)).reshape(len(probes), n)
+        own_ok = class_ok = 0
+        own_d, other_d = [], []
+        for k, take in enumerate(RETARGET_TAKES):
+            best = names[int(np.argmin(d[k]))]
+            own_ok += best == take
+            class_ok += coarse.get(best) == coarse.get(take)
+            own_d.append(d[k, names.index(take)])
+            other_d.append(min(v for nm, v in zip(names, d[k]) if nm != take))
+        lines.append(f"| {rig} | {own_ok} / {len(probes)} | {class_ok} / {len(probes)} | "
+                     f"{min(own_d):.3f}-{max(own_d):.3f} | {min(other_d):.3f}-{max(other_d):.3f} |")
+        print(f"  retargets onto {rig}: {own_ok} / {len(probes)}", file=sys.stderr)
+    return lines
+
+
 def scores(paths, labels_tsv, features, jobs, cache, fine_tsv=None):
     from mocapgeo.io import read_text
     from mocapgeo.io.labels import match_labels, read_labels
@@ -250,6 +303,11 @@ def main(argv=None) -> int:
     out += ["", "## Cross-rig query: MotionBuilder 16_15.bvh against the 58 subject-16 AMC takes",
             "", "Shape metric, default weights; rank 1 = its own take is the nearest.", ""]
     out += cross_rig(args.jobs)
+    out += ["", "## Retargets at 30 fps against the 58 subject-16 AMC takes", "",
+            (f"{len(RETARGET_TAKES)} subject-16 takes ({', '.join(RETARGET_TAKES)}) retargeted "
+             f"by roles onto each rig and kept at every {RETARGET_STEP}th frame; shape metric, "
+             "bones features; class = the coarse label of data/labels."), ""]
+    out += retarget_queries(args.jobs)
     if not args.quick:
         out += ["", "## Library scores: default rotvec against bones", "",
                 ("Shape metric; subject 16: 3 coarse labels, average linkage cut at 3; other "

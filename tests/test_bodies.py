@@ -51,8 +51,9 @@ def test_directions_ignore_where_the_body_faces(angle, shift):
     m = sample_bvh("16_15")
     a, b = features(m), features(turned(m, angle, shift))
     assert np.max(np.abs(a.directions - b.directions)) < 1e-9
-    step = np.angle(np.exp(1j * (b.heading - a.heading)))
-    assert np.ptp(step) < 1e-9 and abs(step[0] - np.angle(np.exp(1j * angle))) < 1e-9
+    # every frame's heading turned by the angle (compared on the circle: +-pi are one turn)
+    off = np.angle(np.exp(1j * (b.heading - a.heading - angle)))
+    assert np.max(np.abs(off)) < 1e-9
     assert np.allclose(np.linalg.norm(a.directions.reshape(m.n_frames, -1, 3), axis=2), 1.0)
 
 
@@ -161,3 +162,29 @@ def test_mixed_index_answers_queries(tmp_path):
                        env=env)
     assert q.returncode == 0, q.stderr
     assert q.stdout.splitlines()[1].split(",")[0] == "16_15"
+
+
+#: rigs and takes of the retarget test: a walk, a run, a jump and a 90-degree turn
+RETARGET_RIGS = ("mixamo/Joe_Walk-In-Circle.bvh", "pymo/AV_8Walk_Meredith_HVHA_Rep1.bvh")
+RETARGET_TAKES = ("16_15", "16_35", "16_01", "16_45")
+
+
+@needs_shared
+@pytest.mark.parametrize("rig", RETARGET_RIGS)
+def test_a_take_retargeted_onto_another_rig_at_30_fps_finds_the_take_it_came_from(rig):
+    from mocapgeo import api
+    from mocapgeo.body.retarget import retarget
+    from mocapgeo.body.retime import decimate
+    from mocapgeo.io import load
+
+    subject16 = SHARED / "cmu" / "subject16"
+    db = [load(str(p)) for p in sorted(subject16.glob("*.amc"))]
+    names = [m.source for m in db]
+    skeleton = load(str(SHARED / "bvh" / rig)).skeleton
+    for take in RETARGET_TAKES:
+        own = db[[os.path.basename(n) for n in names].index(f"{take}.amc")]
+        probe = decimate(retarget(own, skeleton), 4)          # 120 -> 30 fps, another rig
+        assert probe.fps == pytest.approx(30.0)
+        found = api.nearest(probe, db, k=2)
+        assert found.names[0] == take, (take, found)
+        assert found.distances[1] > 2 * found.distances[0]

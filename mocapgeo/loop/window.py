@@ -82,7 +82,7 @@ class WindowOptions:
     steady_weight: float = 1.0
     score_slack: float = 1.0
     accel_weight: float = 0.3
-    world_accel_weight: float = 3.0
+    world_accel_weight: float = 1.0
     max_angle_gap: float = float(np.deg2rad(16.0))
     rms_angle_gap: float = float(np.deg2rad(5.0))
     max_world_gap: float = 0.05
