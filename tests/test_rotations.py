@@ -7,6 +7,7 @@ distance curves must give the same bodies (forward kinematics) to 1e-9 of the he
 from __future__ import annotations
 
 import functools
+import itertools
 
 import numpy as np
 import pytest
@@ -125,17 +126,19 @@ def test_distances_ignore_the_triples(rewrite):
 
     a, b = sample("16_15"), sample("16_35")
     a2 = random_rewrite(a, *rewrite)
-    for metric in ("l2", "shape"):
-        for features in motion_curves.FEATURES:
-            opts = dist.options(metric, 24, features=features)
-            ca, cb = (motion_curves.motion_curve(x, opts.curve) for x in (a, b))
-            c2 = motion_curves.motion_curve(a2, opts.curve)
-            assert np.max(np.abs(ca - c2)) < 1e-9
-            if metric == "shape" and features == "bones":
-                prepared = dataset.metric_data(np.stack([ca, cb, c2]), metric,
-                                               opts.curve.route_weight)
-                d, _ = pairs.pair_block(prepared, np.array([[0, 1], [2, 1]]), metric)
-                assert abs(d[0] - d[1]) < 1e-9
+    # the low-pass follows the motion's own time scale, which the triples must not move
+    assert abs(motion_curves.time_scale(a) - motion_curves.time_scale(a2)) < 1e-9
+    for metric, features, samples in itertools.product(
+            ("l2", "shape"), motion_curves.FEATURES, (24, motion_curves.DEFAULT_SAMPLES)):
+        opts = dist.options(metric, samples, features=features)
+        ca, cb = (motion_curves.motion_curve(x, opts.curve) for x in (a, b))
+        c2 = motion_curves.motion_curve(a2, opts.curve)
+        assert np.max(np.abs(ca - c2)) < 1e-9
+        if metric == "shape":
+            prepared = dataset.metric_data(np.stack([ca, cb, c2]), metric,
+                                           opts.curve.route_weight)
+            d, _ = pairs.pair_block(prepared, np.array([[0, 1], [2, 1]]), metric)
+            assert abs(d[0] - d[1]) < 1e-9
 
 
 @needs_shared

@@ -213,14 +213,17 @@ def ground_path(motion, position: np.ndarray, heading0: float) -> np.ndarray:
 def time_scale(motion) -> float:
     """The motion's own time scale, in frames (> 0): its RMS period 2 pi |x|_rms / |x'|_rms.
 
-    x: the joints' angles (radians, the motion's linear trend removed), x' their rate of change
+    x: the joints' angles (radians, continuous Euler triples, the motion's linear trend
+    removed), x' their rate of change
     (central differences over +- ``VELOCITY_SPAN_S``, so not one noisy frame).  A sinusoid
     of period T gives T; a gait gives a fraction of its cycle (its harmonics weighted by
     their energy), a jump the pace of its swing.  Unlike a detected gait period it is defined
     for every motion and moves little with the frame rate, the tempo or a light blur (a
     period search jumps between one and two cycles, or finds none, on short takes).
     """
-    angles = motion.angles(motion.skeleton.columns("joint_rotation"))
+    # the Euler triples nearest frame to frame: a file writing the same rotations otherwise
+    # (the other triple, +-360) has the same time scale
+    angles = continuous_euler(motion).angles(motion.skeleton.columns("joint_rotation"))
     f = len(angles)
     span = max(1, round(VELOCITY_SPAN_S * motion.fps))
     if angles.shape[1] == 0 or f <= 2 * span:
