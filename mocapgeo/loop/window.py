@@ -13,8 +13,9 @@ by the world positions, the half-cycle (the other foot forward) does not dip.  W
 then sought at lags near whole multiples of the period, with both seam frames inside the
 steady part of the take (each matched one period away), so the standing start and stop of a
 take do not pair up.  Takes without a clear period (a jump) use any lag of at least
-``min_loop_s``.  Among the near-best windows, small joint-angle gaps are required and the
-seam goes where the body moves least and most evenly (see :func:`_best_pair`).  Settings:
+``min_loop_s``.  Only windows whose two seam frames put every joint near its place (in
+world space) take part; among the near-best of them, small joint-angle gaps are required and
+the seam goes where the body moves least and most evenly (see :func:`_best_pair`).  Settings:
 :class:`WindowOptions`.
 """
 
@@ -364,10 +365,10 @@ def _best_pair(feats: Features, idx, steady, period, cycles, min_lag, options: W
     the take has none, those within ``world_gap_slack`` of its smallest world gap).
     score = seam cost + steadiness; windows within ``score_slack`` of the best score compete
     on the body's speed and its angular and world accelerations at the seam, each over its
-    median (a cut
-    where the body moves least and most evenly hides it best), among those whose joint-angle
-    gaps are at most ``max_angle_gap`` and ``rms_angle_gap`` in RMS (else the smallest gaps
-    win): the closure spreads each gap over the window, half of it at worst at either end.
+    median (a cut where the body moves least and most evenly hides it best), among those
+    whose joint-angle gaps are at most ``max_angle_gap`` and ``rms_angle_gap`` in RMS (else
+    the smallest gaps win): the closure spreads each gap over the window, half of it at worst
+    at either end.
     """
     cost = _pair_costs(feats.x, idx)
     lags = idx[None, :] - idx[:, None]
