@@ -118,19 +118,26 @@ def rest_feature(motion, options):
     return resample(np.column_stack(cols), options.samples)
 
 
+def curve_pairs(curves, pairs, opts, jobs) -> np.ndarray:
+    """(P,) distances of the pairs (P, 2) of curves (N, M+1, n) made with ``opts.curve``,
+    whatever features made them (an anonymous CurveSet)."""
+    from mocapgeo.library import dataset
+    from mocapgeo.library import distance as dist
+
+    keys = tuple(f"{i}" for i in range(len(curves)))
+    cs = dataset.CurveSet(keys, keys, ("",) * len(curves), keys, np.asarray(curves),
+                          opts.curve)
+    return np.asarray(dist.compute_pairs(cs, pairs, opts, jobs=jobs))
+
+
 def query_rank(curve_fn, db_paths, probe, opts, jobs):
     """(rank of the probe's own take, own distance, nearest other distance, seconds)."""
     from mocapgeo.io import load
-    from mocapgeo.library import dataset
-    from mocapgeo.library import distance as dist
 
     t0 = time.perf_counter()
     paths = [str(probe)] + list(db_paths)
     curves = np.stack([curve_fn(load(p), opts.curve) for p in paths])
-    cs = dataset.CurveSet(tuple(f"{i}" for i in range(len(paths))), tuple(paths),
-                          ("",) * len(paths), tuple(f"{i}" for i in range(len(paths))),
-                          curves, opts.curve)
-    d = dist.compute_pairs(cs, [(0, k) for k in range(1, len(paths))], opts, jobs=jobs)
+    d = curve_pairs(curves, [(0, k) for k in range(1, len(paths))], opts, jobs)
     names = [Path(p).stem for p in db_paths]
     order = np.argsort(d)
     rank = [names[i] for i in order].index("16_15") + 1
@@ -170,8 +177,8 @@ def retarget_queries(jobs) -> list[str]:
     from mocapgeo.body.retime import decimate
     from mocapgeo.io import load, read_text
     from mocapgeo.io.labels import read_labels
-    from mocapgeo.library import dataset, motion_curves
     from mocapgeo.library import distance as dist
+    from mocapgeo.library import motion_curves
 
     coarse = read_labels(read_text(str(LABELS / "subject16.tsv")))
     opts = dist.options("shape", features="bones")
@@ -186,10 +193,8 @@ def retarget_queries(jobs) -> list[str]:
         skeleton = load(str(SHARED / "bvh" / rel)).skeleton
         probes = [decimate(retarget(takes[t], skeleton), RETARGET_STEP) for t in RETARGET_TAKES]
         curves = np.stack(db_curves + [motion_curves.motion_curve(m, opts.curve) for m in probes])
-        keys = tuple(f"{i}" for i in range(len(curves)))
-        cs = dataset.CurveSet(keys, keys, ("",) * len(curves), keys, curves, opts.curve)
         pairs = [(n + k, i) for k in range(len(probes)) for i in range(n)]
-        d = np.asarray(dist.compute_pairs(cs, pairs, opts, jobs=jobs)).reshape(len(probes), n)
+        d = curve_pairs(curves, pairs, opts, jobs).reshape(len(probes), n)
         own_ok = class_ok = 0
         own_d, other_d = [], []
         for k, take in enumerate(RETARGET_TAKES):

@@ -177,12 +177,12 @@ def test_a_take_retargeted_onto_another_rig_at_30_fps_finds_the_take_it_came_fro
     from mocapgeo.body.retime import decimate
     from mocapgeo.io import load
 
-    subject16 = SHARED / "cmu" / "subject16"
-    db = [load(str(p)) for p in sorted(subject16.glob("*.amc"))]
-    names = [m.source for m in db]
+    paths = sorted((SHARED / "cmu" / "subject16").glob("*.amc"))
+    db = [load(str(p)) for p in paths]
+    stems = [p.stem for p in paths]
     skeleton = load(str(SHARED / "bvh" / rig)).skeleton
     for take in RETARGET_TAKES:
-        own = db[[os.path.basename(n) for n in names].index(f"{take}.amc")]
+        own = db[stems.index(take)]
         probe = decimate(retarget(own, skeleton), 4)          # 120 -> 30 fps, another rig
         assert probe.fps == pytest.approx(30.0)
         found = api.nearest(probe, db, k=2)
